@@ -1,0 +1,41 @@
+"""Typed errors shared by the synthesis and verification code.
+
+They are re-exported by :mod:`paperlib.synthesis`, which is where users import them from.
+"""
+from __future__ import annotations
+
+
+class SynthesisError(RuntimeError):
+    """Base class of every failure of an LMI synthesis call.
+
+    Parameters
+    ----------
+    message : str
+        Human-readable explanation.
+    status : str, optional
+        Solver status (cvxpy/Clarabel) or verification stage that failed.
+    """
+
+    def __init__(self, message: str, status: str | None = None):
+        super().__init__(message if status is None else f"{message} [status: {status}]")
+        self.status = status
+
+
+class SolverError(SynthesisError):
+    """The SDP solver failed or stopped with an inaccurate answer (status carried)."""
+
+
+class InfeasibleError(SynthesisError):
+    """The LMI problem was declared infeasible (e.g. ``hinf_max`` below the H-inf optimum)."""
+
+
+class NotStabilizableError(SynthesisError, ValueError):
+    """The plant is not stabilizable through u or not detectable through y."""
+
+
+class VerificationError(SynthesisError):
+    """The reconstructed controller failed independent verification.
+
+    Raised when the closed loop is unstable or an achieved norm exceeds the LMI bound by more
+    than the allowed tolerance.
+    """
