@@ -56,7 +56,7 @@ STABILITY_RTOL = 1e-9
 D_ROUNDOFF_RTOL = 1e-9
 
 #: Relative disagreement between the controllability- and observability-Gramian H2 values
-#: above which :func:`h2_norm` warns (and returns the larger, conservative value).
+#: above which :func:`h2_norm` warns and falls back to SLICOT ``AB13BD``.
 GRAMIAN_AGREEMENT_RTOL = 1e-6
 
 
@@ -270,6 +270,13 @@ def _gramian_traces(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[float,
     return float(np.trace(C @ Wc @ C.T)), float(np.trace(B.T @ Wo @ B))
 
 
+def _h2_slicot(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> float:
+    """H2 norm by SLICOT ``AB13BD`` (coprime factorization + square-root Lyapunov solver)."""
+    n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    return float(slycot.ab13bd("C", "H", n, m, p, A.copy(), B.copy(), C.copy(),
+                               np.zeros((p, m)), 0.0))
+
+
 def h2_norm(sys, d_tol: float | None = None, strictly_proper: bool = False) -> float:
     """H2 norm of a continuous-time system (``inf`` if unstable or with a genuine D).
 
@@ -295,16 +302,18 @@ def h2_norm(sys, d_tol: float | None = None, strictly_proper: bool = False) -> f
     ------
     ValueError
         Non-finite matrices or a discrete-time system.
-    ArithmeticError
-        Both Gramian traces negative (Lyapunov solution meaningless).
 
     Notes
     -----
     The state is diagonally balanced (``scipy.linalg.matrix_balance``) first; then both the
     controllability value ``trace(C Wc C')`` and the observability value ``trace(B' Wo B)`` are
-    computed. They are equal in exact arithmetic. If they differ by more than
-    :data:`GRAMIAN_AGREEMENT_RTOL` (1e-6) relative, a ``RuntimeWarning`` is issued and the larger
-    one is returned: the conservative choice when the value is checked against an upper bound.
+    computed (equal in exact arithmetic). If both are non-negative and agree within
+    :data:`GRAMIAN_AGREEMENT_RTOL` (1e-6) relative, the larger is returned. Otherwise the
+    realization is ill-conditioned in a way diagonal balancing cannot fix (e.g. B large and C
+    small along rotated state directions: ``C Wc C'`` is then a sum of huge terms cancelling):
+    a ``RuntimeWarning`` is issued and the value of SLICOT ``AB13BD`` (square-root Lyapunov on a
+    coprime factorization, the method behind ``control.system_norm(sys, 2)``) is returned; it
+    stays accurate (~1e-7) where the plain Gramian traces are off by a factor 25.
     """
     sys = _as_statespace(sys)
     D = np.asarray(sys.D, dtype=float)
@@ -317,14 +326,16 @@ def h2_norm(sys, d_tol: float | None = None, strictly_proper: bool = False) -> f
         return 0.0
     if not is_stable(sys):
         return float("inf")
-    tc, to = _gramian_traces(*_balanced(sys))
+    A, B, C = _balanced(sys)
+    tc, to = _gramian_traces(A, B, C)
     value = max(tc, to)
-    if value < 0.0:
-        raise ArithmeticError(f"negative Gramian traces ({tc:.3e}, {to:.3e}): ill-conditioned system")
-    if abs(tc - to) > GRAMIAN_AGREEMENT_RTOL * value:
-        warnings.warn(f"H2 Gramian traces disagree: controllability {tc:.12g}, observability "
-                      f"{to:.12g}; returning the larger", RuntimeWarning, stacklevel=2)
-    return float(np.sqrt(value))
+    if min(tc, to) >= 0.0 and abs(tc - to) <= GRAMIAN_AGREEMENT_RTOL * value:
+        return float(np.sqrt(value))
+    slicot = _h2_slicot(A, B, C)
+    warnings.warn(f"H2 Gramian traces disagree (controllability {tc:.12g}, observability "
+                  f"{to:.12g}): ill-conditioned realization; returning the SLICOT AB13BD value "
+                  f"{slicot:.12g}**2", RuntimeWarning, stacklevel=2)
+    return slicot
 
 
 # ----------------------------------------------------------------------------------------
