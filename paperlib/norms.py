@@ -36,6 +36,7 @@ __all__ = [
     "STABILITY_RTOL",
     "D_ROUNDOFF_RTOL",
     "GRAMIAN_AGREEMENT_RTOL",
+    "HINF_CHECK_RTOL",
     "spectral_abscissa",
     "stability_tolerance",
     "is_stable",
@@ -54,6 +55,10 @@ STABILITY_RTOL = 1e-9
 
 #: Relative threshold under which a feedthrough D is treated as round-off in :func:`h2_norm`.
 D_ROUNDOFF_RTOL = 1e-9
+
+#: Slack of the point-evaluation sanity check of :func:`hinf_norm` (round-off of
+#: evaluating ``G(jw)`` on an ill-conditioned realization, not the accuracy of AB13DD).
+HINF_CHECK_RTOL = 1e-5
 
 #: Relative disagreement between the controllability- and observability-Gramian H2 values
 #: above which :func:`h2_norm` warns and falls back to SLICOT ``AB13BD``.
@@ -219,8 +224,10 @@ def hinf_norm(sys, rtol: float = 1e-8) -> float:
     locates peaks of modes with damping 1e-3 to ~1e-10 relative, where a 1000-point grid is off by
     percents. As a sanity check the result is compared with ``sigma_max(G(jw))`` evaluated at
     the returned peak frequency, at 0 and at every pole's ``|Im p|`` and ``|p|``: this is a
-    lower bound of the true norm; if it exceeds the SLICOT value a ``RuntimeWarning`` is issued
-    and the lower bound is returned (the larger, safe value for verification).
+    lower bound of the true norm up to the round-off of the point evaluation itself (about
+    1e-6 relative on a realization with cond(T) ~ 1e8); if it exceeds the SLICOT value by more
+    than ``10 rtol + HINF_CHECK_RTOL`` (1e-5) relative a ``RuntimeWarning`` is issued and the
+    lower bound is returned (the larger, safe value for verification).
     """
     sys = _as_statespace(sys)
     D = np.asarray(sys.D, dtype=float)
@@ -237,7 +244,7 @@ def hinf_norm(sys, rtol: float = 1e-8) -> float:
     gpeak = float(gpeak)
     poles = np.linalg.eigvals(A)
     lower = _sigma_max_at(sys, [0.0, float(fpeak), *np.abs(poles.imag), *np.abs(poles)])
-    if lower > gpeak * (1.0 + 10.0 * rtol):
+    if lower > gpeak * (1.0 + 10.0 * rtol + HINF_CHECK_RTOL):
         warnings.warn(f"AB13DD returned {gpeak:.10g} below the point evaluation {lower:.10g}; "
                       "returning the latter", RuntimeWarning, stacklevel=2)
         return lower

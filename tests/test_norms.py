@@ -194,6 +194,26 @@ def test_hinf_matches_hamiltonian_on_light_modes():
     assert hinf_norm(G) == pytest.approx(hamiltonian_hinf(G), rel=1e-6)
 
 
+@pytest.mark.parametrize("sc", [10.0, 1e3, 1e4])
+def test_hinf_ill_conditioned_realization(sc):
+    """Peak at w = 0: G(0) = sum k_i / a_i, on realizations with cond(T) up to 1e8."""
+    G, _ = _rotated_stiff(sc)
+    exact = 0.3 / 0.01 + 1.0 / 3.0 + 40.0 / 1000.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert hinf_norm(G) == pytest.approx(exact, rel=1e-5)
+
+
+def test_hinf_point_evaluation_guard(monkeypatch):
+    """If AB13DD under-reports, the point evaluation (a lower bound) is returned with a warning."""
+    G = second_order(800.0, 0.001)
+    exact = 1.0 / (2 * 0.001 * np.sqrt(1 - 0.001**2))
+    monkeypatch.setattr(norms.slycot, "ab13dd", lambda *a, **k: (np.float64(100.0), np.float64(800.0)))
+    with pytest.warns(RuntimeWarning, match="AB13DD"):
+        value = hinf_norm(G)
+    assert 100.0 < value <= exact * (1 + 1e-9)
+
+
 @settings(max_examples=25, deadline=None)
 @given(k=st.floats(0.01, 100.0), a=st.floats(0.01, 1000.0), c=st.floats(0.1, 10.0))
 def test_hinf_scaling_properties(k, a, c):
