@@ -135,19 +135,21 @@ def spectral_abscissa(sys) -> float:
     return float(np.max(poles.real)) if poles.size else float("-inf")
 
 
-def stability_tolerance(sys, rtol: float = STABILITY_RTOL) -> float:
-    """Round-off tolerance used by :func:`is_stable`: ``rtol * max(1, ||A_bal||_2)``.
+def stability_tolerance(sys, rtol: float = STABILITY_RTOL) -> np.ndarray:
+    """Per-pole round-off tolerances used by :func:`is_stable`: ``rtol * max(1, |p|)``.
 
-    The norm is that of the diagonally balanced A, so a stiff companion-form realization
-    (entries ``w^2 ~ 6e5``) does not inflate the tolerance: balanced, its norm is ``~w``.
+    Each pole is judged on its own scale. A scale common to all poles (``||A||`` or the
+    spectral radius) fails on wide spectra: a Riccati controller with a pole at -2e9 would
+    make a pole at -0.7 look "unstable". The floor ``rtol`` (1e-9 rad/s) catches double
+    integrators, whose computed eigenvalues are ``+-1e-7 j`` with real parts ``~1e-12``.
+    Eigenvalues are computed on the balanced realization.
     """
-    Ab, _, _ = _balanced(_as_statespace(sys))
-    norm_a = np.linalg.norm(Ab, 2) if Ab.size else 0.0
-    return rtol * max(1.0, float(norm_a))
+    poles = _poles(_as_statespace(sys))
+    return rtol * np.maximum(1.0, np.abs(poles))
 
 
 def is_stable(sys, margin: float = 0.0, rtol: float = STABILITY_RTOL) -> bool:
-    """Whether every pole satisfies ``Re(p) < -(margin + rtol * max(1, ||A_bal||_2))``.
+    """Whether every pole satisfies ``Re(p) < -(margin + rtol * max(1, |p|))``.
 
     Parameters
     ----------
@@ -157,8 +159,8 @@ def is_stable(sys, margin: float = 0.0, rtol: float = STABILITY_RTOL) -> bool:
         Required decay rate (rad/s). With the default, the test is strict negativity up to
         round-off.
     rtol : float, default :data:`STABILITY_RTOL` (1e-9)
-        Round-off allowance relative to the balanced ``||A||``: poles within
-        ``1e-9 * max(1, ||A_bal||)`` of the imaginary axis (double integrators, undamped modes,
+        Round-off allowance relative to each pole's magnitude: poles within
+        ``1e-9 * max(1, |p|)`` of the imaginary axis (double integrators, undamped modes,
         eigenvalues computed as ``+-1e-14``) count as *not* stable. Pass ``rtol=0`` for the
         bare test ``Re(p) < -margin``.
 
@@ -176,7 +178,8 @@ def is_stable(sys, margin: float = 0.0, rtol: float = STABILITY_RTOL) -> bool:
     sys = _as_statespace(sys)
     if sys.nstates == 0:
         return True
-    return spectral_abscissa(sys) < -(margin + stability_tolerance(sys, rtol))
+    poles = _poles(sys)
+    return bool(np.all(poles.real < -(margin + rtol * np.maximum(1.0, np.abs(poles)))))
 
 
 # ----------------------------------------------------------------------------------------

@@ -114,10 +114,14 @@ def test_is_stable_tolerance_and_margin():
     assert is_stable(norms._static(1.0))
 
 
-def test_stability_tolerance_uses_balanced_norm():
-    """Companion form of a 800 rad/s mode has ||A|| ~ 6.4e5 but ~800 after balancing."""
+def test_stability_tolerance_is_per_pole():
+    """A far pole (-2e9, as in SLICOT's near-optimal H-inf controllers) must not make a
+    slow stable pole (-0.7) look unstable; a 800 rad/s companion-form mode gets ~800e-9."""
     G = ct.ss(ct.tf([1], [1, 1.6, 640000.0]))
-    assert norms.stability_tolerance(G) < 1e-9 * 2000
+    assert np.all(norms.stability_tolerance(G) < 1e-9 * 2000)
+    wide = ct.ss(np.diag([-2e9, -0.7]), np.ones((2, 1)), np.ones((1, 2)), 0)
+    assert is_stable(wide)
+    assert not is_stable(ct.ss(np.diag([-2e9, -1e-12]), np.ones((2, 1)), np.ones((1, 2)), 0))
 
 
 # ----------------------------------------------------------------------------------------
