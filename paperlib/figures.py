@@ -94,12 +94,29 @@ def paper_style() -> Iterator[None]:
             save_figure(fig, "weights_magnitude")
 
     The backend is left alone (``rcdefaults`` does not touch it), so inline figures still show
-    in notebooks.
+    in notebooks. On exit the settings this block changed are restored, except those changed
+    by someone else inside the block: IPython activates the inline backend lazily at the first
+    figure (``interactive`` and the inline figure settings), and reverting that would stop all
+    later figures from being displayed.
     """
-    with matplotlib.rc_context():
-        matplotlib.rcdefaults()
-        matplotlib.rcParams.update(STYLE)
+    params = matplotlib.rcParams
+    before = dict(params)
+    matplotlib.rcdefaults()
+    params.update(STYLE)
+    ours = dict(params)
+    try:
         yield
+    finally:
+        after = dict(params)
+        restore = {k: v for k, v in before.items() if k in after and _same(after[k], ours.get(k))}
+        dict.update(params, restore)
+
+
+def _same(a, b) -> bool:
+    try:
+        return bool(a == b) if not isinstance(a, np.ndarray) else bool(np.array_equal(a, b))
+    except Exception:  # noqa: BLE001 - incomparable values count as changed
+        return a is b
 
 
 def _check_name(name: str) -> None:
