@@ -381,7 +381,10 @@ def mode_shapes(params: BeamParams, n_modes: int, form: str = "corrected") -> Mo
                       scale=np.ones_like(beta), omega=params.frequency_scale * beta**2)
     x, w = _gauss(params.L)
     norm2 = params.rho * (unit(x) ** 2) @ w + params.m * unit.tip**2
-    return dataclasses.replace(unit, scale=1.0 / np.sqrt(norm2))
+    shapes = dataclasses.replace(unit, scale=1.0 / np.sqrt(norm2))
+    for array in (shapes.beta, shapes.sigma, shapes.scale, shapes.omega):
+        array.setflags(write=False)  # the dataclass is frozen: so are its arrays
+    return shapes
 
 
 def M_rf(params: BeamParams, n_modes: int, form: str = "corrected") -> np.ndarray:

@@ -386,3 +386,9 @@ def test_non_collocated_tip_output_is_non_minimum_phase():
     np.testing.assert_allclose(zeros, clamped_mass_frequencies(p, 2), rtol=1e-9)
     poles = free_base_frequencies(p, 2)
     assert poles[0] < zeros[0] < poles[1] < zeros[1] < poles[2]
+
+
+def test_mode_shape_arrays_are_read_only():
+    s = mode_shapes(BeamParams(), 2)
+    with pytest.raises(ValueError):
+        s.omega[0] = 1.0
