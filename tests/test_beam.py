@@ -296,7 +296,7 @@ def test_free_base_frequencies_match_fem(m):
     assert modal[0] == pytest.approx(0.0, abs=1e-6)  # rigid-body mode
     error = np.abs(modal[1:3] / fem - 1.0)
     assert np.all(error < REQUIRED_RTOL)
-    assert np.all(error < ACHIEVED_RTOL), error  # actual: <= 6e-7
+    assert np.all(error < ACHIEVED_RTOL), error  # actual: <= 6e-8 (n_modes = 8; n_modes = 2 gives <= 1e-6)
 
 
 @pytest.mark.parametrize("m", TIP_MASSES)
