@@ -1,0 +1,737 @@
+"""Verified LMI synthesis: H-inf, H2, mixed H2/H-inf and scaled-Lyapunov output feedback.
+
+Paper sections 4-5 (eq. 25-41). Full-order dynamic output feedback through the change of
+variables of Scherer, Gahinet & Chilali (1997), the paper's eq. (35)-(39) (there: R, S, K, L, M,
+N; here: Y, X, Kh, Lh, Mh, Nh). Plant (paper eq. 22, python-control naming)::
+
+    xdot = A x + B1 w + B2 u
+    z    = C1 x + D11 w + D12 u          z = [z_inf; z_2] for the mixed problem
+    y    = C2 x + D21 w                  (D22 = 0 is required)
+
+and controller ``u = K y`` (``P.lft(K)`` is the closed loop w -> z).
+
+Numerics (see ``shared/notes/lmi-numerics.md``): the plant is reduced to a minimal
+realization, diagonally balanced, time scaled (s = w0 s') and input/output scaled before the
+LMIs are built; every strict LMI carries a margin tied to the solver tolerance; after the
+optimum a conditioning stage relaxes the objective by ``relax`` and maximises the smallest
+eigenvalue of [[Y, I], [I, X]] with X, Y bounded; the controller is reconstructed from a
+balanced factorization of I - XY with linear solves and mapped back to the original
+coordinates. Every returned controller is verified on the *original* plant
+(:func:`paperlib.norms.verify`): closed loop stable and achieved norms not above the LMI bounds.
+
+The compiled cvxpy problems take the plant data as Parameters (DPP), so designs on plants of
+the same dimensions (sweeps over weights, Lyapunov scale or readings of the paper) re-use
+one compiled problem.
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any
+
+import control as ct
+import cvxpy as cp
+import numpy as np
+import scipy.linalg as sla
+
+from .errors import (InfeasibleError, NotStabilizableError, SolverError, SynthesisError,
+                     VerificationError)
+from .norms import verify
+
+__all__ = ["Design", "SynthesisOptions", "hinfsyn_lmi", "h2syn_lmi", "h2hinfsyn_lmi",
+           "lmilab_options", "SynthesisError", "SolverError", "InfeasibleError",
+           "NotStabilizableError", "VerificationError"]
+
+
+# --------------------------------------------------------------------------------------------
+# options and result
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SynthesisOptions:
+    """Numerical options of the LMI engine (all keyword options of the synthesis functions).
+
+    Attributes
+    ----------
+    solver_tol : float
+        Clarabel's ``tol_gap_abs``, ``tol_gap_rel`` and ``tol_feas``.
+    margin : float or None
+        Margin of every strict LMI (``F < 0`` is imposed as ``F <= -margin I``).
+        None means ``10 * solver_tol``, so a solver-tolerance violation cannot break strictness.
+    relax : float
+        Conditioning stage: the objective may exceed the optimum by this fraction
+        (0.002 = 0.2 %; the H-inf level then rises by at most about 0.1 %).
+    condition : bool
+        Run the conditioning stage (bounded X, Y, maximal margin of [[Y, I], [I, X]]).
+    rho_factor : float
+        Conditioning stage bound ``X, Y <= rho I`` with ``rho = rho_factor * max(eig X, eig Y)``
+        of the optimal solution.
+    minreal, balance, io_scale : bool
+        Plant preprocessing: minimal realization, diagonal state balancing, input/output
+        scaling of u and y.
+    time_scale : float or None
+        Frequency w0 of the time scaling s = w0 s'; None picks the geometric mean of the
+        slowest and fastest nonzero plant poles; 1.0 disables it.
+    variable_radius : float or None
+        Bound on the Euclidean norm of the decision vector (the LMI Toolbox's feasibility
+        radius; None for no bound).
+    max_iter : int
+        Clarabel iteration limit.
+    verify_rtol : float
+        Allowed relative excess of an achieved norm over its LMI bound (0.001 = 0.1 %).
+    accept_inaccurate : bool
+        Accept Clarabel's reduced-accuracy ("optimal_inaccurate") answers. Off by default;
+        the design is verified either way.
+    """
+
+    solver_tol: float = 1e-8
+    margin: float | None = None
+    relax: float = 2e-3
+    condition: bool = True
+    rho_factor: float = 10.0
+    minreal: bool = True
+    balance: bool = True
+    io_scale: bool = True
+    time_scale: float | None = None
+    variable_radius: float | None = None
+    max_iter: int = 200
+    verify_rtol: float = 1e-3
+    accept_inaccurate: bool = False
+
+    def __post_init__(self) -> None:
+        _check_positive("solver_tol", self.solver_tol, upper=1.0)
+        if self.margin is not None:
+            _check_positive("margin", self.margin, allow_zero=True)
+        _check_positive("relax", self.relax, allow_zero=True, upper=1.0)
+        _check_positive("rho_factor", self.rho_factor)
+        _check_positive("verify_rtol", self.verify_rtol, allow_zero=True)
+        if self.time_scale is not None:
+            _check_positive("time_scale", self.time_scale)
+        if self.variable_radius is not None:
+            _check_positive("variable_radius", self.variable_radius)
+        if not isinstance(self.max_iter, (int, np.integer)) or self.max_iter < 1:
+            raise ValueError(f"max_iter = {self.max_iter!r} is out of range: allowed integer >= 1")
+
+    @property
+    def lmi_margin(self) -> float:
+        """The margin actually used for strict LMIs."""
+        return 10.0 * self.solver_tol if self.margin is None else self.margin
+
+
+def lmilab_options(**overrides: Any) -> SynthesisOptions:
+    """Options that emulate the 2005 MATLAB LMI Control Toolbox process (paper ref. [8]).
+
+    The toolbox (``hinfmix``/``mincx``) worked on the raw realization, bounded the decision
+    vector by a feasibility radius of 1e8 and stopped at a relative accuracy of 1e-2; it
+    returned the LMI bounds, without a conditioning stage.
+    """
+    base = dict(solver_tol=1e-2, margin=1e-8, condition=False, minreal=False, balance=False,
+                io_scale=False, time_scale=1.0, variable_radius=1e8, accept_inaccurate=True)
+    base.update(overrides)
+    return SynthesisOptions(**base)
+
+
+@dataclass(frozen=True)
+class Design:
+    """A verified controller and what the LMI certified about it.
+
+    Attributes
+    ----------
+    K : control.StateSpace
+        Controller, ``u = K y`` (so ``P.lft(K)`` is the closed loop).
+    closed_loop : control.StateSpace
+        Closed loop w -> z of the original plant.
+    gamma1_bound, gamma2_bound : float or None
+        H-inf and H2 levels certified by the LMI (None where not applicable).
+    gamma1, gamma2 : float or None
+        Achieved H-inf norm of the z_inf rows and H2 norm of the z_2 rows, computed from the
+        closed loop independently of the LMI (paper Remark 2).
+    status : str
+        Solver status of the stage that produced the controller.
+    iterations : int
+        Interior-point iterations, all stages.
+    solve_time : float
+        Solver time [s], all stages.
+    wall_time : float
+        Time of the whole call [s].
+    diagnostics : dict
+        Scaling used, cond(I - XY), fastest controller pole, conditioning margin, optimum
+        before conditioning, verification summary.
+    """
+
+    K: ct.StateSpace
+    closed_loop: ct.StateSpace
+    gamma1_bound: float | None
+    gamma2_bound: float | None
+    gamma1: float | None
+    gamma2: float | None
+    status: str
+    iterations: int
+    solve_time: float
+    wall_time: float
+    diagnostics: dict = field(default_factory=dict)
+
+    @property
+    def index(self) -> float | None:
+        """Not defined on the design itself: see :func:`mixed_index`."""
+        return None
+
+    def summary(self) -> str:
+        """One line with bounds and achieved values side by side."""
+        parts = []
+        for label, b, a in (("gamma1", self.gamma1_bound, self.gamma1),
+                            ("gamma2", self.gamma2_bound, self.gamma2)):
+            if a is not None or b is not None:
+                parts.append(f"{label}: bound {_fmt(b)} achieved {_fmt(a)}")
+        return "; ".join(parts) + f" ({self.status}, {self.iterations} it, {self.wall_time:.2f} s)"
+
+
+def mixed_index(alpha1: float, alpha2: float, gamma1: float, gamma2: float) -> float:
+    """The paper's index alpha1 gamma1^2 + alpha2 gamma2^2 (eq. 29/34)."""
+    return float(alpha1 * gamma1 ** 2 + alpha2 * gamma2 ** 2)
+
+
+def _fmt(x: float | None) -> str:
+    return "-" if x is None else f"{x:.6g}"
+
+
+def _check_positive(name: str, value: Any, allow_zero: bool = False,
+                    upper: float | None = None) -> None:
+    ok = isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)
+    ok = ok and np.isfinite(value) and (value >= 0 if allow_zero else value > 0)
+    ok = ok and (upper is None or value <= upper)
+    if not ok:
+        low = ">= 0" if allow_zero else "> 0"
+        rng = f"finite {low}" + ("" if upper is None else f" and <= {upper}")
+        raise ValueError(f"{name} = {value!r} is out of range: allowed {rng}")
+
+
+def _options(options: dict) -> SynthesisOptions:
+    names = {f.name for f in dataclasses.fields(SynthesisOptions)}
+    unknown = sorted(set(options) - names)
+    if unknown:
+        raise TypeError(f"unknown synthesis option(s) {unknown}; allowed: {sorted(names)}")
+    return SynthesisOptions(**options)
+
+
+# --------------------------------------------------------------------------------------------
+# plant validation and preprocessing
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Plant:
+    """Partitioned and scaled plant; x = T x', s = w0 s', u = su u', y = sy y'."""
+
+    A: np.ndarray
+    B1: np.ndarray
+    B2: np.ndarray
+    C1: np.ndarray
+    D11: np.ndarray
+    D12: np.ndarray
+    C2: np.ndarray
+    D21: np.ndarray
+    w0: float
+    su: np.ndarray
+    sy: np.ndarray
+    info: dict
+
+    @property
+    def dims(self) -> tuple[int, int, int, int, int]:
+        """(n, nw, nu, nz, ny)."""
+        return (self.A.shape[0], self.B1.shape[1], self.B2.shape[1], self.C1.shape[0],
+                self.C2.shape[0])
+
+
+def _as_statespace(P: Any) -> ct.StateSpace:
+    if isinstance(P, ct.TransferFunction):
+        P = ct.ss(P)
+    if not isinstance(P, ct.StateSpace):
+        raise ValueError(f"P must be a control.StateSpace, got {type(P).__name__}")
+    if not ct.isctime(P, strict=False):
+        raise ValueError("P must be a continuous-time system (dt = 0)")
+    for name in "ABCD":
+        if not np.all(np.isfinite(getattr(P, name))):
+            raise ValueError(f"P.{name} has non-finite entries")
+    return P
+
+
+def _check_int(name: str, value: Any, low: int, high: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not low <= value <= high:
+        raise ValueError(f"{name} = {value!r} is out of range: allowed integer in [{low}, {high}]")
+
+
+def _partition(P: ct.StateSpace, nmeas: int, ncon: int) -> dict[str, np.ndarray]:
+    _check_int("nmeas", nmeas, 1, P.noutputs - 1)
+    _check_int("ncon", ncon, 1, P.ninputs - 1)
+    nz, nw = P.noutputs - nmeas, P.ninputs - ncon
+    A, B, C, D = (np.asarray(getattr(P, k), dtype=float) for k in "ABCD")
+    if np.any(D[nz:, nw:] != 0):
+        raise ValueError("D22 (feedthrough from u to y) must be zero")
+    return dict(A=A, B1=B[:, :nw], B2=B[:, nw:], C1=C[:nz], D11=D[:nz, :nw],
+                D12=D[:nz, nw:], C2=C[nz:], D21=D[nz:, :nw])
+
+
+def _check_stabilizable(A: np.ndarray, B2: np.ndarray, C2: np.ndarray) -> None:
+    """PBH tests on the closed right half plane: (A, B2) stabilizable, (C2, A) detectable."""
+    n = A.shape[0]
+    scale = max(1.0, np.linalg.norm(A, 2))
+    for lam in np.linalg.eigvals(A):
+        if lam.real < -1e-9 * scale:
+            continue
+        M = A - lam * np.eye(n)
+        for label, block, other in (("stabilizable through u", np.hstack([M, B2]), B2),
+                                    ("detectable through y", np.vstack([M, C2]), C2)):
+            ref = max(scale, np.linalg.norm(other, 2))
+            if np.linalg.svd(block, compute_uv=False)[-1] <= 1e-10 * ref:
+                raise NotStabilizableError(
+                    f"the plant is not {label}: mode at s = {lam:.4g} fails the PBH test")
+
+
+def _balance_vector(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """Diagonal state scaling t (x = diag(t) x') from Osborne balancing of [[A, B], [C, 0]]."""
+    n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    N = n + max(m, p)
+    Z = np.zeros((N, N))
+    Z[:n, :n], Z[:n, n:n + m], Z[n:n + p, :n] = np.abs(A), np.abs(B), np.abs(C)
+    _, (s, _) = sla.matrix_balance(Z, permute=False, separate=True)
+    t = np.asarray(s[:n], dtype=float)
+    return t / np.exp(np.mean(np.log(t)))
+
+
+def _auto_time_scale(A: np.ndarray) -> float:
+    mags = np.abs(np.linalg.eigvals(A))
+    mags = mags[mags > 1e-6 * max(1.0, mags.max(initial=0.0))]
+    return 1.0 if mags.size == 0 else float(np.sqrt(mags.min() * mags.max()))
+
+
+def _prepare(P: ct.StateSpace, nmeas: int, ncon: int, opts: SynthesisOptions) -> _Plant:
+    parts = _partition(P, nmeas, ncon)
+    _check_stabilizable(parts["A"], parts["B2"], parts["C2"])
+    info: dict[str, Any] = {"states": P.nstates}
+    if opts.minreal and P.nstates > 0:
+        Pm = ct.minreal(P, verbose=False)
+        if Pm.nstates < P.nstates:
+            parts = _partition(Pm, nmeas, ncon)
+        info["states_minimal"] = Pm.nstates
+    A, B1, B2, C1, C2 = (parts[k] for k in ("A", "B1", "B2", "C1", "C2"))
+    if opts.balance:
+        t = _balance_vector(A, np.hstack([B1, B2]), np.vstack([C1, C2]))
+        A, B1, B2 = A * t[None, :] / t[:, None], B1 / t[:, None], B2 / t[:, None]
+        C1, C2 = C1 * t[None, :], C2 * t[None, :]
+        info["balance_range"] = float(t.max() / t.min())
+    w0 = _auto_time_scale(A) if opts.time_scale is None else float(opts.time_scale)
+    r = 1.0 / np.sqrt(w0)
+    A, B1, B2, C1, C2 = A / w0, B1 * r, B2 * r, C1 * r, C2 * r
+    D12, D21 = parts["D12"], parts["D21"]
+    su, sy = np.ones(B2.shape[1]), np.ones(C2.shape[0])
+    if opts.io_scale:
+        su = _io_scale(np.vstack([B1, parts["D11"]]), np.vstack([B2, D12]), axis=0)
+        sy = 1.0 / _io_scale(np.hstack([C1, parts["D11"]]), np.hstack([C2, D21]), axis=1)
+        B2, D12 = B2 * su[None, :], D12 * su[None, :]
+        C2, D21 = C2 / sy[:, None], D21 / sy[:, None]
+    info.update(time_scale=w0, u_scale=su.tolist(), y_scale=sy.tolist())
+    return _Plant(A, B1, B2, C1, parts["D11"], D12, C2, D21, w0, su, sy, info)
+
+
+def _io_scale(ref: np.ndarray, blocks: np.ndarray, axis: int) -> np.ndarray:
+    """Scale factors making each column (axis 0) or row (axis 1) of blocks as large as ref."""
+    target = np.linalg.norm(ref) / np.sqrt(ref.shape[1 - axis]) if ref.size else 1.0
+    target = target if target > 0 else 1.0
+    norms = np.linalg.norm(blocks, axis=axis)
+    return np.where(norms > 0, target / np.where(norms > 0, norms, 1.0), 1.0)
+
+
+# --------------------------------------------------------------------------------------------
+# the LMI problem (compiled once per structure, plant data as cvxpy Parameters)
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Structure:
+    n: int
+    nw: int
+    nu: int
+    ny: int
+    nz_inf: int          # rows of z in the H-inf channel (first rows), 0 for none
+    nz2: int             # rows of z in the H2 channel (last rows), 0 for none
+    nh_zero: bool        # Nh fixed to 0 (forced by D_cl = 0 on the H2 channel)
+    d2_zero: bool        # impose D11_2 + D12_2 Nh D21 = 0 as an equality
+    mu_cap: bool         # H-inf level capped (hinf_max)
+    conditioning: bool   # second stage
+    radius: bool         # bounded decision vector
+
+
+class _Problem:
+    """cvxpy problem of one synthesis structure; see the module docstring for the LMIs."""
+
+    def __init__(self, s: _Structure):
+        self.s = s
+        n, nw, nu, ny = s.n, s.nw, s.nu, s.ny
+        par = cp.Parameter
+        self.p = {"A": par((n, n)), "B1": par((n, nw)), "B2": par((n, nu)), "C2": par((ny, n)),
+                  "D21": par((ny, nw)), "eps": par(nonneg=True), "h": par(nonneg=True),
+                  "c_mu": par(nonneg=True),
+                  "c_nu": par(nonneg=True), "alpha": par(pos=True)}
+        for tag, nz in (("inf", s.nz_inf), ("2", s.nz2)):
+            if nz:
+                self.p.update({f"C1_{tag}": par((nz, n)), f"D11_{tag}": par((nz, nw)),
+                               f"D12_{tag}": par((nz, nu))})
+        if s.mu_cap:
+            self.p["mu_max"] = par(nonneg=True)
+        if s.conditioning:
+            self.p["obj_max"] = par(nonneg=True)
+            self.p["rho"] = par(pos=True)
+        if s.radius:
+            self.p["radius"] = par(pos=True)
+        self.v = {"X": cp.Variable((n, n), symmetric=True), "Y": cp.Variable((n, n), symmetric=True),
+                  "Kh": cp.Variable((n, n)), "Lh": cp.Variable((n, ny)), "Mh": cp.Variable((nu, n))}
+        # a level variable exists only with its channel: an unconstrained, zero-cost
+        # variable drifts to infinity along the central path and ruins the solve
+        if s.nz_inf:
+            self.v["mu"] = cp.Variable(nonneg=True)
+        if s.nz2:
+            self.v["nu"] = cp.Variable(nonneg=True)
+        if not s.nh_zero:
+            self.v.update(Nh=cp.Variable((nu, ny)), NhC2=cp.Variable((nu, n)),
+                          NhD21=cp.Variable((nu, nw)))
+        if s.nz2:
+            self.v["Qt"] = cp.Variable((s.nz2, s.nz2), symmetric=True)
+        if s.conditioning:
+            self.v["t"] = cp.Variable()
+        self.objective_expr = 0
+        if s.nz_inf:
+            self.objective_expr = self.objective_expr + self.p["c_mu"] * self.v["mu"]
+        if s.nz2:
+            self.objective_expr = self.objective_expr + self.p["c_nu"] * self.v["nu"]
+        cons = self._constraints()
+        if s.conditioning:
+            goal = cp.Maximize(self.v["t"])
+        else:
+            goal = cp.Minimize(self.objective_expr)
+        self.problem = cp.Problem(goal, cons)
+
+    # -- affine pieces of the change of variables ------------------------------------------
+    def _blocks(self, tag: str | None):
+        p, v, s = self.p, self.v, self.s
+        n = s.n
+        A, B1, B2, C2, D21 = p["A"], p["B1"], p["B2"], p["C2"], p["D21"]
+        X, Y, Kh, Lh, Mh = v["X"], v["Y"], v["Kh"], v["Lh"], v["Mh"]
+        if s.nh_zero:
+            B2NC, B2ND = 0, 0
+        else:
+            B2NC, B2ND = B2 @ v["NhC2"], B2 @ v["NhD21"]
+        Ab = cp.bmat([[A @ Y + B2 @ Mh, A + B2NC], [Kh, X @ A + Lh @ C2]])
+        Bb = cp.vstack([B1 + B2ND, X @ B1 + Lh @ D21])
+        if tag is None:
+            return Ab, Bb
+        C1, D11, D12 = p[f"C1_{tag}"], p[f"D11_{tag}"], p[f"D12_{tag}"]
+        if s.nh_zero:
+            Cb = cp.hstack([C1 @ Y + D12 @ Mh, C1])
+            Db = D11
+        else:
+            Cb = cp.hstack([C1 @ Y + D12 @ Mh, C1 + D12 @ v["NhC2"]])
+            Db = D11 + D12 @ v["NhD21"]
+        return Ab, Bb, Cb, Db
+
+    def _constraints(self) -> list:
+        p, v, s = self.p, self.v, self.s
+        n, nw = s.n, s.nw
+        eps = p["eps"]
+        I_n = np.eye(n)
+        X, Y = v["X"], v["Y"]
+        Xb = cp.bmat([[Y, I_n], [I_n, X]])
+        cons = [Xb >> eps * np.eye(2 * n)]
+        if not s.nh_zero:
+            cons += [v["NhC2"] == v["Nh"] @ p["C2"], v["NhD21"] == v["Nh"] @ p["D21"]]
+        Ab, Bb = self._blocks(None)
+        He = Ab + Ab.T + 2 * p["h"] * Xb      # closed-loop poles in Re(s) < -h
+        if s.nz_inf:
+            _, _, Cb, Db = self._blocks("inf")
+            nz = s.nz_inf
+            F = cp.bmat([[He, Bb, Cb.T], [Bb.T, -np.eye(nw), Db.T],
+                         [Cb, Db, -v["mu"] * np.eye(nz)]])
+            cons.append(_sym(F) << -eps * np.eye(2 * n + nw + nz))
+        if s.nz2:
+            _, _, Cb2, Db2 = self._blocks("2")
+            F2 = cp.bmat([[He, Bb], [Bb.T, -p["alpha"] * np.eye(nw)]])
+            G2 = cp.bmat([[Xb, Cb2.T], [Cb2, v["Qt"]]])
+            cons += [_sym(F2) << -eps * np.eye(2 * n + nw), _sym(G2) >> eps * np.eye(2 * n + s.nz2),
+                     p["alpha"] * cp.trace(v["Qt"]) <= v["nu"]]
+            if s.d2_zero:
+                cons.append(Db2 == 0)
+        if s.mu_cap:
+            cons.append(v["mu"] <= p["mu_max"])
+        if s.conditioning:
+            cons += [self.objective_expr <= p["obj_max"], X << p["rho"] * I_n,
+                     Y << p["rho"] * I_n, Xb >> v["t"] * np.eye(2 * n)]
+        if s.radius:
+            vec = cp.hstack([cp.vec(x, order="F") for k, x in sorted(self.v.items()) if k != "t"])
+            cons.append(cp.norm(vec, 2) <= p["radius"])
+        return cons
+
+    def solve(self, values: dict[str, Any], opts: SynthesisOptions) -> tuple[str, int, float]:
+        for k, val in values.items():
+            if k in self.p:
+                self.p[k].value = val
+        settings = dict(tol_gap_abs=opts.solver_tol, tol_gap_rel=opts.solver_tol,
+                        tol_feas=opts.solver_tol, max_iter=int(opts.max_iter), max_threads=1)
+        try:
+            self.problem.solve(solver=cp.CLARABEL, **settings)
+        except cp.error.SolverError as exc:
+            raise SolverError(f"Clarabel failed: {exc}", status="solver_error") from exc
+        stats = self.problem.solver_stats
+        iters = int(stats.num_iters or 0) if stats is not None else 0
+        t_solve = float(stats.solve_time or 0.0) if stats is not None else 0.0
+        return str(self.problem.status), iters, t_solve
+
+    def values(self) -> dict[str, np.ndarray]:
+        out = {k: np.asarray(x.value, dtype=float) for k, x in self.v.items() if x.value is not None}
+        if self.s.nh_zero:
+            out["Nh"] = np.zeros((self.s.nu, self.s.ny))
+        return out
+
+
+def _sym(F):
+    return (F + F.T) / 2
+
+
+@lru_cache(maxsize=64)
+def _compiled(s: _Structure) -> _Problem:
+    return _Problem(s)
+
+
+# --------------------------------------------------------------------------------------------
+# reconstruction (SGC 1997; paper eq. 39) and mapping back
+# --------------------------------------------------------------------------------------------
+def _reconstruct(pl: _Plant, sol: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+    """Controller of the scaled plant from (X, Y, Kh, Lh, Mh, Nh).
+
+    With I - X Y = U V^T (balanced SVD split U = Q S^1/2, V = R S^1/2)::
+
+        Dk = Nh,  Ck = (Mh - Nh C2 Y) V^-T,  Bk = U^-1 (Lh - X B2 Nh),
+        Ak = U^-1 (Kh - X (A - B2 Nh C2) Y - Lh C2 Y - X B2 Mh) V^-T
+    """
+    A, B2, C2 = pl.A, pl.B2, pl.C2
+    X, Y, Kh, Lh, Mh, Nh = (sol[k] for k in ("X", "Y", "Kh", "Lh", "Mh", "Nh"))
+    X, Y = (X + X.T) / 2, (Y + Y.T) / 2
+    n = A.shape[0]
+    Q, sv, Rt = np.linalg.svd(np.eye(n) - X @ Y)
+    if sv[-1] <= 0 or not np.all(np.isfinite(sv)):
+        raise SolverError("I - XY is singular: controller cannot be reconstructed",
+                          status="singular_I_minus_XY")
+    U, V = Q * np.sqrt(sv), Rt.T * np.sqrt(sv)
+    Dk = Nh
+    Ck = np.linalg.solve(V, (Mh - Nh @ C2 @ Y).T).T
+    Bk = np.linalg.solve(U, Lh - X @ B2 @ Nh)
+    R = Kh - X @ (A - B2 @ Nh @ C2) @ Y - Lh @ C2 @ Y - X @ B2 @ Mh
+    Ak = np.linalg.solve(U, np.linalg.solve(V, R.T).T)
+    return Ak, Bk, Ck, Dk, float(sv[0] / sv[-1])
+
+
+def _unscale_controller(pl: _Plant, Ak, Bk, Ck, Dk) -> tuple[np.ndarray, ...]:
+    """Undo the time scaling (K(s) = K'(s / w0)) and the u/y scaling (K = Su K' Sy^-1)."""
+    w0 = pl.w0
+    r = np.sqrt(w0)
+    Ak, Bk, Ck = Ak * w0, Bk * r, Ck * r
+    Bk = Bk / pl.sy[None, :]
+    Ck = Ck * pl.su[:, None]
+    Dk = pl.su[:, None] * Dk / pl.sy[None, :]
+    return Ak, Bk, Ck, Dk
+
+
+# --------------------------------------------------------------------------------------------
+# the driver shared by every synthesis function
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Spec:
+    """What to optimise: channels (rows of z), objective weights, Lyapunov scale, caps."""
+
+    nz_inf: int
+    nz2: int
+    c_mu: float
+    c_nu: float
+    alpha: float = 1.0
+    mu_max: float | None = None
+    h2_strictly_proper: bool = False
+
+
+def _plant_values(pl: _Plant, spec: _Spec) -> dict[str, np.ndarray]:
+    nz = pl.C1.shape[0]
+    vals = {"A": pl.A, "B1": pl.B1, "B2": pl.B2, "C2": pl.C2, "D21": pl.D21}
+    rows = {"inf": slice(0, spec.nz_inf), "2": slice(nz - spec.nz2, nz)}
+    for tag, sl in rows.items():
+        vals.update({f"C1_{tag}": pl.C1[sl], f"D11_{tag}": pl.D11[sl], f"D12_{tag}": pl.D12[sl]})
+    return vals
+
+
+def _nh_zero(pl: _Plant, spec: _Spec) -> tuple[bool, bool]:
+    """Decide how D_cl = 0 on the H2 channel is imposed: (Nh fixed to 0, equality needed)."""
+    if not spec.nz2 or spec.h2_strictly_proper:
+        return False, False
+    nz = pl.C1.shape[0]
+    D11, D12 = pl.D11[nz - spec.nz2:], pl.D12[nz - spec.nz2:]
+    full_col = np.linalg.matrix_rank(D12) == D12.shape[1] if D12.size else False
+    full_row = np.linalg.matrix_rank(pl.D21) == pl.D21.shape[0] if pl.D21.size else False
+    if full_col and full_row:
+        if np.any(np.abs(D11) > 0):
+            raise InfeasibleError("the H2 channel has a feedthrough D11 that no controller can "
+                                  "cancel with Nh = 0: its H2 norm is infinite "
+                                  "(use h2_strictly_proper=True for Lemma 1 without D_2c = 0)",
+                                  status="h2_infinite")
+        return True, False
+    return False, True
+
+
+def _status_check(status: str, opts: SynthesisOptions, stage: str) -> None:
+    if status == cp.OPTIMAL or (status == cp.OPTIMAL_INACCURATE and opts.accept_inaccurate):
+        return
+    if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        raise InfeasibleError(f"the LMIs of the {stage} stage are infeasible", status=status)
+    raise SolverError(f"the {stage} stage did not reach an accurate optimum", status=status)
+
+
+def _run(P: Any, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions) -> Design:
+    t_start = time.perf_counter()
+    P = _as_statespace(P)
+    pl = _prepare(P, nmeas, ncon, opts)
+    n, nw, nu, nz, ny = pl.dims
+    nh_zero, d2_zero = _nh_zero(pl, spec)
+    # objective in original units: mu = gamma1^2 (time-scale free), nu_orig = w0 * nu'
+    c_nu = spec.c_nu * pl.w0
+    mu_max = None if spec.mu_max is None else spec.mu_max
+    base = dict(n=n, nw=nw, nu=nu, ny=ny, nz_inf=spec.nz_inf, nz2=spec.nz2, nh_zero=nh_zero,
+                d2_zero=d2_zero, mu_cap=mu_max is not None, radius=opts.variable_radius is not None)
+    values = _plant_values(pl, spec)
+    values.update(eps=opts.lmi_margin, h=0.0, c_mu=spec.c_mu, c_nu=c_nu, alpha=spec.alpha,
+                  mu_max=mu_max, radius=opts.variable_radius)
+    prob = _compiled(_Structure(conditioning=False, **base))
+    status, iters, t_solve = prob.solve(values, opts)
+    _status_check(status, opts, "optimisation")
+    sol = prob.values()
+    optimum = float(prob.problem.value)
+    diag: dict[str, Any] = dict(pl.info, optimum=optimum, stage1_status=status,
+                                lmi_margin=opts.lmi_margin, nh_fixed_zero=nh_zero)
+    if opts.condition:
+        cond = _compiled(_Structure(conditioning=True, **base))
+        rho = opts.rho_factor * max(np.linalg.eigvalsh(sol["X"]).max(),
+                                    np.linalg.eigvalsh(sol["Y"]).max(), 1.0)
+        values.update(obj_max=optimum * (1.0 + opts.relax) + opts.lmi_margin, rho=rho)
+        try:
+            st2, it2, ts2 = cond.solve(values, opts)
+            iters, t_solve = iters + it2, t_solve + ts2
+            _status_check(st2, opts, "conditioning")
+            sol, status = cond.values(), st2
+            diag.update(conditioning_margin=float(cond.v["t"].value), rho=float(rho))
+        except SynthesisError as exc:  # keep the optimal point, say so
+            diag["conditioning_failed"] = str(exc)
+    Ak, Bk, Ck, Dk, cond_xy = _reconstruct(pl, sol)
+    Ak, Bk, Ck, Dk = _unscale_controller(pl, Ak, Bk, Ck, Dk)
+    K = ct.ss(Ak, Bk, Ck, Dk, inputs=P.output_labels[nz:], outputs=P.input_labels[nw:], name="K")
+    g1b = _bound(sol, "mu", spec.nz_inf, 1.0)
+    g2b = _bound(sol, "nu", spec.nz2, pl.w0)
+    diag.update(cond_I_minus_XY=cond_xy,
+                fastest_controller_pole=float(np.abs(np.linalg.eigvals(Ak)).max(initial=0.0)))
+    ver = verify(P, K, nz_inf=spec.nz_inf or None, nz2=spec.nz2 or None, gamma1_bound=g1b,
+                 gamma2_bound=g2b, rtol=opts.verify_rtol,
+                 h2_strictly_proper=spec.h2_strictly_proper)
+    diag["verification"] = ver.summary()
+    ver.raise_if_failed()
+    return Design(K=K, closed_loop=ver.closed_loop, gamma1_bound=g1b, gamma2_bound=g2b,
+                  gamma1=ver.gamma1, gamma2=ver.gamma2, status=status, iterations=iters,
+                  solve_time=t_solve, wall_time=time.perf_counter() - t_start, diagnostics=diag)
+
+
+def _bound(sol: dict[str, np.ndarray], key: str, rows: int, factor: float) -> float | None:
+    if not rows:
+        return None
+    return float(np.sqrt(max(float(sol[key]), 0.0) * factor))
+
+
+# --------------------------------------------------------------------------------------------
+# public API
+# --------------------------------------------------------------------------------------------
+def hinfsyn_lmi(P: Any, nmeas: int, ncon: int, **options: Any) -> Design:
+    """Minimise the H-inf norm from w to z (paper eq. 26, LMI of Lemma 2, eq. 32).
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        Generalized plant, inputs [w; u], outputs [z; y].
+    nmeas, ncon : int
+        Number of measurements y (last outputs) and controls u (last inputs).
+    **options
+        Fields of :class:`SynthesisOptions`.
+
+    Returns
+    -------
+    Design
+        Verified controller; ``gamma1_bound`` certified, ``gamma1`` achieved.
+    """
+    opts = _options(options)
+    nz = _as_statespace(P).noutputs - nmeas
+    return _run(P, nmeas, ncon, _Spec(nz_inf=nz, nz2=0, c_mu=1.0, c_nu=0.0), opts)
+
+
+def h2syn_lmi(P: Any, nmeas: int, ncon: int, h2_strictly_proper: bool = False,
+              **options: Any) -> Design:
+    """Minimise the H2 norm from w to z (paper eq. 25, LMI of Lemma 1, eq. 31).
+
+    Parameters
+    ----------
+    P, nmeas, ncon
+        As in :func:`hinfsyn_lmi`.
+    h2_strictly_proper : bool
+        Drop Lemma 1's condition D_2c = 0: the LMI then bounds the H2 norm of the strictly
+        proper part of the closed loop (the true H2 norm is infinite when D_2c != 0).
+    **options
+        Fields of :class:`SynthesisOptions`.
+    """
+    opts = _options(options)
+    nz = _as_statespace(P).noutputs - nmeas
+    spec = _Spec(nz_inf=0, nz2=nz, c_mu=0.0, c_nu=1.0, h2_strictly_proper=h2_strictly_proper)
+    return _run(P, nmeas, ncon, spec, opts)
+
+
+def h2hinfsyn_lmi(P: Any, nmeas: int, ncon: int, nz2: int,
+                  weights: tuple[float, float] = (0.5, 0.5), lyapunov_scale: float = 1.0,
+                  hinf_max: float | None = None, h2_strictly_proper: bool = False,
+                  **options: Any) -> Design:
+    """Mixed H2/H-inf synthesis (paper eq. 29/34 with eq. 33, or eq. 40-41).
+
+    P has inputs [w; u] and outputs [z_inf; z_2; y] (MATLAB ``h2hinfsyn`` layout): the last
+    ``nz2`` rows of z are the H2 channel, the others the H-inf channel, both driven by the same
+    w (eq. 22). Objective ``alpha1 gamma1^2 + alpha2 gamma2^2`` with ``weights = (alpha1,
+    alpha2)``, alpha1, alpha2 >= 0, alpha1 + alpha2 = 1 (eq. 34), over one Lyapunov matrix
+    (``lyapunov_scale = 1``, eq. 33) or ``P2 = lyapunov_scale * P_inf`` (eq. 40-41). With
+    ``hinf_max`` the constrained form of eq. (28): minimise gamma2 subject to
+    gamma1 <= hinf_max (``weights`` is then ignored).
+
+    Returns
+    -------
+    Design
+        Verified controller with both bounds and both achieved norms.
+    """
+    opts = _options(options)
+    Pss = _as_statespace(P)
+    _check_int("nmeas", nmeas, 1, Pss.noutputs - 1)
+    nz = Pss.noutputs - nmeas
+    _check_int("nz2", nz2, 1, nz - 1)
+    a1, a2 = _check_weights(weights)
+    _check_positive("lyapunov_scale", lyapunov_scale)
+    if hinf_max is not None:
+        _check_positive("hinf_max", hinf_max)
+        spec = _Spec(nz_inf=nz - nz2, nz2=nz2, c_mu=0.0, c_nu=1.0, alpha=float(lyapunov_scale),
+                     mu_max=float(hinf_max) ** 2, h2_strictly_proper=h2_strictly_proper)
+    else:
+        spec = _Spec(nz_inf=nz - nz2, nz2=nz2, c_mu=a1, c_nu=a2, alpha=float(lyapunov_scale),
+                     h2_strictly_proper=h2_strictly_proper)
+    return _run(Pss, nmeas, ncon, spec, opts)
+
+
+def _check_weights(weights: Any) -> tuple[float, float]:
+    try:
+        a1, a2 = (float(w) for w in weights)
+    except (TypeError, ValueError):
+        raise ValueError(f"weights = {weights!r}: expected a pair (alpha1, alpha2)") from None
+    if not (np.isfinite(a1) and np.isfinite(a2)) or a1 < 0 or a2 < 0 or abs(a1 + a2 - 1) > 1e-9:
+        raise ValueError(f"weights = {weights!r} is out of range: allowed alpha1, alpha2 >= 0 "
+                         "with alpha1 + alpha2 = 1")
+    return a1, a2
