@@ -434,6 +434,23 @@ class GeneralizedPlant:
                 "D11": D[:-ny, :nw], "D12": D[:-ny, nw:], "D21": D[-ny:, :nw],
                 "D22": D[-ny:, nw:]}
 
+    def closed_loop(self, K, which: str = "P") -> ct.StateSpace:
+        """``lft`` of ``P`` (``which="P"``), ``P_hinf`` or ``P_h2`` with ``u = K y``, w/z labels kept.
+
+        ``K`` is a StateSpace/TransferFunction or a static gain (array_like), ``nmeas`` inputs
+        and ``ncon`` outputs. :meth:`control.StateSpace.lft` drops signal names; they are put
+        back (inputs ``self.w``, outputs the z rows of the chosen plant).
+        """
+        if which not in ("P", "P_hinf", "P_h2"):
+            raise ValueError(f"which = {which!r} is not allowed: expected 'P', 'P_hinf' or 'P_h2'")
+        plant = getattr(self, which)
+        if not isinstance(K, (ct.StateSpace, ct.TransferFunction)):
+            K = ct.ss([], [], [], np.atleast_2d(np.asarray(K, dtype=float)))
+        cl = plant.lft(ct.ss(K))
+        z = list(plant.output_labels[:-self.nmeas])
+        return ct.ss(cl.A, cl.B, np.asarray(cl.C)[:len(z)], np.asarray(cl.D)[:len(z)],
+                     inputs=list(self.w), outputs=z, name=f"{which}_cl")
+
     @property
     def h2_feedthrough(self) -> bool:
         """True iff ``D11_2 + D12_2 Dk D21 != 0`` for every ``Dk`` (see Reading.h2_feedthrough)."""
@@ -586,5 +603,8 @@ def regularized(gp_or_P: GeneralizedPlant | ct.StateSpace, shift: float = 1e-4,
     w_lab = list(P.input_labels[:nw])
     u_lab = list(P.input_labels[nw:])
     inplist = w_lab + nreg + u_lab
-    return ct.interconnect(blocks, inplist=inplist, inputs=inplist, outlist=z_lab + y_lab,
-                           outputs=z_lab + y_lab, name=f"{P.name}_reg", check_unused=False)
+    out = ct.interconnect(blocks, inplist=inplist, inputs=inplist, outlist=z_lab + y_lab,
+                          outputs=z_lab + y_lab, check_unused=False)
+    # the inner plant is the only block with states: keep its state names unprefixed
+    return ct.ss(out.A, out.B, out.C, out.D, inputs=inplist, outputs=z_lab + y_lab,
+                 states=list(P.state_labels), name=f"{P.name}_reg")
