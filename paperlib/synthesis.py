@@ -45,6 +45,8 @@ __all__ = ["Design", "SynthesisOptions", "hinfsyn_lmi", "h2syn_lmi", "h2hinfsyn_
            "NotStabilizableError", "VerificationError"]
 
 
+MIN_WEIGHT = 1e-6   # smallest objective weight used for a level variable (see h2hinfsyn_lmi)
+
 # --------------------------------------------------------------------------------------------
 # options and result
 # --------------------------------------------------------------------------------------------
@@ -68,8 +70,11 @@ class SynthesisOptions:
         Conditioning stage bound ``X, Y <= rho I`` with ``rho = rho_factor * max(eig X, eig Y)``
         of the optimal solution.
     minreal, balance, io_scale : bool
-        Plant preprocessing: minimal realization, diagonal state balancing, input/output
-        scaling of u and y.
+        Plant preprocessing: minimal realization, diagonal (Osborne) state balancing,
+        input/output scaling of u and y. Balancing is off by default: on the beam plant built
+        from balanced weight realizations (:mod:`paperlib.plant`) it made every solve stop
+        "optimal_inaccurate" (measured, see ``tests/benchmark_synthesis.py``); the
+        realization the plant is built in matters more than a diagonal rescaling of it.
     time_scale : float or None
         Frequency w0 of the time scaling s = w0 s'; None picks the geometric mean of the
         slowest and fastest nonzero plant poles; 1.0 disables it.
@@ -78,6 +83,12 @@ class SynthesisOptions:
         radius; None for no bound).
     max_iter : int
         Clarabel iteration limit.
+    static_regularization : float
+        Clarabel's ``static_regularization_constant`` (its default is 1e-8). With the default,
+        Clarabel's KKT factorisation failed at the first iteration ("NumericalError") on the
+        beam's scaled-Lyapunov problems (alpha < 1, two LMIs sharing the Lyapunov block);
+        1e-6 solved them in about 35 iterations. It regularises the linear algebra only,
+        not the problem.
     verify_rtol : float
         Allowed relative excess of an achieved norm over its LMI bound (0.001 = 0.1 %).
     accept_inaccurate : bool
@@ -91,11 +102,12 @@ class SynthesisOptions:
     condition: bool = True
     rho_factor: float = 10.0
     minreal: bool = True
-    balance: bool = True
+    balance: bool = False
     io_scale: bool = True
     time_scale: float | None = None
     variable_radius: float | None = None
     max_iter: int = 200
+    static_regularization: float = 1e-6
     verify_rtol: float = 1e-3
     accept_inaccurate: bool = False
 
@@ -105,6 +117,7 @@ class SynthesisOptions:
             _check_positive("margin", self.margin, allow_zero=True)
         _check_positive("relax", self.relax, allow_zero=True, upper=1.0)
         _check_positive("rho_factor", self.rho_factor)
+        _check_positive("static_regularization", self.static_regularization, upper=1e-2)
         _check_positive("verify_rtol", self.verify_rtol, allow_zero=True)
         if self.time_scale is not None:
             _check_positive("time_scale", self.time_scale)
@@ -357,6 +370,7 @@ class _Structure:
     mu_cap: bool         # H-inf level capped (hinf_max)
     conditioning: bool   # second stage
     radius: bool         # bounded decision vector
+    h2_lmi: bool = True  # False when implied by the H-inf LMI (alpha >= 1, same w)
 
 
 class _Problem:
@@ -438,7 +452,7 @@ class _Problem:
         I_n = np.eye(n)
         X, Y = v["X"], v["Y"]
         Xb = cp.bmat([[Y, I_n], [I_n, X]])
-        cons = [Xb >> eps * np.eye(2 * n)]
+        cons = [] if s.nz2 else [Xb >> eps * np.eye(2 * n)]   # else implied by G2 below
         if not s.nh_zero:
             cons += [v["NhC2"] == v["Nh"] @ p["C2"], v["NhD21"] == v["Nh"] @ p["D21"]]
         Ab, Bb = self._blocks(None)
@@ -451,10 +465,12 @@ class _Problem:
             cons.append(_sym(F) << -eps * np.eye(2 * n + nw + nz))
         if s.nz2:
             _, _, Cb2, Db2 = self._blocks("2")
-            F2 = cp.bmat([[He, Bb], [Bb.T, -p["alpha"] * np.eye(nw)]])
             G2 = cp.bmat([[Xb, Cb2.T], [Cb2, v["Qt"]]])
-            cons += [_sym(F2) << -eps * np.eye(2 * n + nw), _sym(G2) >> eps * np.eye(2 * n + s.nz2),
+            cons += [_sym(G2) >> eps * np.eye(2 * n + s.nz2),
                      p["alpha"] * cp.trace(v["Qt"]) <= v["nu"]]
+            if s.h2_lmi:
+                F2 = cp.bmat([[He, Bb], [Bb.T, -p["alpha"] * np.eye(nw)]])
+                cons.append(_sym(F2) << -eps * np.eye(2 * n + nw))
             if s.d2_zero:
                 cons.append(Db2 == 0)
         if s.mu_cap:
@@ -472,7 +488,8 @@ class _Problem:
             if k in self.p:
                 self.p[k].value = val
         settings = dict(tol_gap_abs=opts.solver_tol, tol_gap_rel=opts.solver_tol,
-                        tol_feas=opts.solver_tol, max_iter=int(opts.max_iter), max_threads=1)
+                        tol_feas=opts.solver_tol, max_iter=int(opts.max_iter), max_threads=1,
+                        static_regularization_constant=opts.static_regularization)
         try:
             self.problem.solve(solver=cp.CLARABEL, **settings)
         except cp.error.SolverError as exc:
@@ -588,6 +605,36 @@ def _status_check(status: str, opts: SynthesisOptions, stage: str) -> None:
     raise SolverError(f"the {stage} stage did not reach an accurate optimum", status=status)
 
 
+RETRY_TOLERANCES = (1e-6, 1e-5)   # looser Clarabel tolerances tried after a failed solve
+
+
+def _solve_with_retries(prob: _Problem, values: dict, opts: SynthesisOptions,
+                        stage: str) -> tuple[str, int, float, float]:
+    """Solve at ``opts.solver_tol``; on a failed or inaccurate solve retry at looser tolerances.
+
+    Near the feasibility edge Clarabel may stop with InsufficientProgress. A looser tolerance
+    (with the LMI margin scaled along) often converges; the design is verified independently
+    either way, so a looser solve can cost optimality but not correctness. The last error
+    is raised when every tolerance fails.
+    """
+    tols = [opts.solver_tol] + [t for t in RETRY_TOLERANCES if t > opts.solver_tol]
+    iters, t_solve, error = 0, 0.0, None
+    for tol in tols:
+        o = dataclasses.replace(opts, solver_tol=tol,
+                                margin=None if opts.margin is None else opts.margin)
+        values["eps"] = o.lmi_margin
+        try:
+            status, it, ts = prob.solve(values, o)
+            iters, t_solve = iters + it, t_solve + ts
+            _status_check(status, o, stage)
+            return status, iters, t_solve, tol
+        except InfeasibleError:
+            raise
+        except SolverError as exc:
+            error = exc
+    raise error
+
+
 def _run(P: Any, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions) -> Design:
     t_start = time.perf_counter()
     P = _as_statespace(P)
@@ -597,25 +644,27 @@ def _run(P: Any, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions) -> 
     # objective in original units: mu = gamma1^2 (time-scale free), nu_orig = w0 * nu'
     c_nu = spec.c_nu * pl.w0
     mu_max = None if spec.mu_max is None else spec.mu_max
+    # [[He, Bb], [Bb', -alpha I]] < 0 is a principal block of the H-inf LMI when alpha >= 1
+    h2_lmi = not (spec.nz_inf and spec.nz2 and spec.alpha >= 1.0)
     base = dict(n=n, nw=nw, nu=nu, ny=ny, nz_inf=spec.nz_inf, nz2=spec.nz2, nh_zero=nh_zero,
-                d2_zero=d2_zero, mu_cap=mu_max is not None, radius=opts.variable_radius is not None)
+                d2_zero=d2_zero, mu_cap=mu_max is not None, radius=opts.variable_radius is not None,
+                h2_lmi=h2_lmi)
     values = _plant_values(pl, spec)
     values.update(eps=opts.lmi_margin, h=0.0, c_mu=spec.c_mu, c_nu=c_nu, alpha=spec.alpha,
                   mu_max=mu_max, radius=opts.variable_radius)
     prob = _compiled(_Structure(conditioning=False, **base))
-    status, iters, t_solve = prob.solve(values, opts)
-    _status_check(status, opts, "optimisation")
+    status, iters, t_solve, tol_used = _solve_with_retries(prob, values, opts, "optimisation")
     sol = prob.values()
     optimum = float(prob.problem.value)
     diag: dict[str, Any] = dict(pl.info, optimum=optimum, stage1_status=status,
-                                lmi_margin=opts.lmi_margin, nh_fixed_zero=nh_zero)
+                                solver_tol_used=tol_used, nh_fixed_zero=nh_zero)
     if opts.condition:
         cond = _compiled(_Structure(conditioning=True, **base))
         rho = opts.rho_factor * max(np.linalg.eigvalsh(sol["X"]).max(),
                                     np.linalg.eigvalsh(sol["Y"]).max(), 1.0)
         values.update(obj_max=optimum * (1.0 + opts.relax) + opts.lmi_margin, rho=rho)
         try:
-            st2, it2, ts2 = cond.solve(values, opts)
+            st2, it2, ts2 = cond.solve(values, dataclasses.replace(opts, solver_tol=tol_used))
             iters, t_solve = iters + it2, t_solve + ts2
             _status_check(st2, opts, "conditioning")
             sol, status = cond.values(), st2
@@ -721,8 +770,10 @@ def h2hinfsyn_lmi(P: Any, nmeas: int, ncon: int, nz2: int,
         spec = _Spec(nz_inf=nz - nz2, nz2=nz2, c_mu=0.0, c_nu=1.0, alpha=float(lyapunov_scale),
                      mu_max=float(hinf_max) ** 2, h2_strictly_proper=h2_strictly_proper)
     else:
-        spec = _Spec(nz_inf=nz - nz2, nz2=nz2, c_mu=a1, c_nu=a2, alpha=float(lyapunov_scale),
-                     h2_strictly_proper=h2_strictly_proper)
+        # a zero weight leaves its level variable free to drift to infinity inside the IPM:
+        # keep a 1e-6 weight on it (changes the objective by a relative 1e-6 at most)
+        spec = _Spec(nz_inf=nz - nz2, nz2=nz2, c_mu=max(a1, MIN_WEIGHT), c_nu=max(a2, MIN_WEIGHT),
+                     alpha=float(lyapunov_scale), h2_strictly_proper=h2_strictly_proper)
     return _run(Pss, nmeas, ncon, spec, opts)
 
 
