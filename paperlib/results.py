@@ -1,0 +1,74 @@
+"""``figures/results.json``: the machine-readable paper-vs-ours record written by the notebooks.
+
+Shape (issue 4)::
+
+    {"reading": {...the default reading's options...},
+     "quantities": {NAME: {"paper": float, "ours": float, "bound": float|None,
+                           "achieved": float|None, "notebook": str}}}
+
+Each notebook records the quantities it computes with :func:`record`; the file is merged, not
+overwritten, and written with sorted keys and rounded floats so reruns are byte-identical.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from .reference import get
+
+RESULTS_PATH = Path(__file__).resolve().parent.parent / "figures" / "results.json"
+DIGITS = 6   # significant digits stored (far coarser than run-to-run solver noise)
+
+
+def _round(x: float | None) -> float | None:
+    if x is None:
+        return None
+    x = float(x)
+    if not math.isfinite(x):
+        raise ValueError(f"results.json cannot store a non-finite number ({x})")
+    return float(f"{x:.{DIGITS}g}")
+
+
+def load(path: Path = RESULTS_PATH) -> dict[str, Any]:
+    """The current record (empty skeleton if the file does not exist)."""
+    if path.exists():
+        return json.loads(path.read_text())
+    return {"reading": {}, "quantities": {}}
+
+
+def _write(data: dict[str, Any], path: Path) -> None:
+    text = json.dumps(data, indent=2, sort_keys=True) + "\n"
+    if not path.exists() or path.read_text() != text:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+
+
+def record(name: str, ours: float, bound: float | None = None, achieved: float | None = None,
+           notebook: str = "", path: Path = RESULTS_PATH) -> None:
+    """Store one quantity next to the paper's number (taken from :mod:`paperlib.reference`).
+
+    Parameters
+    ----------
+    name : str
+        Registry name, e.g. ``"mixed.gamma1"`` (must exist in ``paperlib.reference``).
+    ours : float
+        The number the paper's number should be compared with under the default reading.
+    bound, achieved : float or None
+        LMI bound and independently computed achieved value, where they apply.
+    notebook : str
+        Notebook that computed it.
+    """
+    data = load(path)
+    data["quantities"][name] = {"paper": _round(get(name).value), "ours": _round(ours),
+                                "bound": _round(bound), "achieved": _round(achieved),
+                                "notebook": notebook}
+    _write(data, path)
+
+
+def record_reading(reading: dict[str, Any], path: Path = RESULTS_PATH) -> None:
+    """Store the default reading's options (``Reading.describe()``)."""
+    data = load(path)
+    data["reading"] = reading
+    _write(data, path)
