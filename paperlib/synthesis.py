@@ -57,7 +57,9 @@ class SynthesisOptions:
     Attributes
     ----------
     solver_tol : float
-        Clarabel's ``tol_gap_abs``, ``tol_gap_rel`` and ``tol_feas``.
+        Clarabel's ``tol_feas`` and, unless ``gap_tol`` is given, ``tol_gap_abs``/``tol_gap_rel``.
+    gap_tol : float or None
+        Duality-gap tolerance alone (the LMI Toolbox's "relative accuracy"); None = solver_tol.
     margin : float or None
         Margin of every strict LMI (``F < 0`` is imposed as ``F <= -margin I``).
         None means ``10 * solver_tol``, so a solver-tolerance violation cannot break strictness.
@@ -97,6 +99,7 @@ class SynthesisOptions:
     """
 
     solver_tol: float = 1e-8
+    gap_tol: float | None = None
     margin: float | None = None
     relax: float = 2e-3
     condition: bool = True
@@ -113,6 +116,8 @@ class SynthesisOptions:
 
     def __post_init__(self) -> None:
         _check_positive("solver_tol", self.solver_tol, upper=1.0)
+        if self.gap_tol is not None:
+            _check_positive("gap_tol", self.gap_tol, upper=1.0)
         if self.margin is not None:
             _check_positive("margin", self.margin, allow_zero=True)
         _check_positive("relax", self.relax, allow_zero=True, upper=1.0)
@@ -139,7 +144,7 @@ def lmilab_options(**overrides: Any) -> SynthesisOptions:
     vector by a feasibility radius of 1e8 and stopped at a relative accuracy of 1e-2; it
     returned the LMI bounds, without a conditioning stage.
     """
-    base = dict(solver_tol=1e-2, margin=1e-8, condition=False, minreal=False, balance=False,
+    base = dict(solver_tol=1e-8, gap_tol=1e-2, condition=False, minreal=False, balance=False,
                 io_scale=False, time_scale=1.0, variable_radius=1e8, accept_inaccurate=True)
     base.update(overrides)
     return SynthesisOptions(**base)
@@ -487,7 +492,8 @@ class _Problem:
         for k, val in values.items():
             if k in self.p:
                 self.p[k].value = val
-        settings = dict(tol_gap_abs=opts.solver_tol, tol_gap_rel=opts.solver_tol,
+        gap = opts.solver_tol if opts.gap_tol is None else max(opts.gap_tol, opts.solver_tol)
+        settings = dict(tol_gap_abs=gap, tol_gap_rel=gap,
                         tol_feas=opts.solver_tol, max_iter=int(opts.max_iter), max_threads=1,
                         static_regularization_constant=opts.static_regularization)
         try:
