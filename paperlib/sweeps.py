@@ -1,0 +1,356 @@
+"""Parameter sweeps of the mixed H2/H-inf design: Fig. 4 trade-off curve and the alpha search.
+
+Paper sections 5-6:
+
+- :func:`pareto_sweep` -- the trade-off curve of Fig. 4: minimise ``alpha1 gamma1^2 +
+  alpha2 gamma2^2`` (eq. 29/34) with one Lyapunov matrix (``P2 = P_inf``, eq. 33) for a list
+  of ``alpha1`` (``alpha2 = 1 - alpha1``);
+- :func:`alpha_sweep` -- the linear search of section 6 over the Lyapunov scale
+  ``P2 = alpha P_inf`` (eq. 40-41) at fixed weights;
+- :func:`refine_alpha` -- a bounded scalar minimisation of the index bound around the best grid
+  alpha (not in the paper; shows how much the 0.1 grid leaves).
+
+Every point is one verified design (:func:`paperlib.synthesis.h2hinfsyn_lmi`). The points are
+computed by a pool of worker processes; each worker keeps its compiled cvxpy problems (the
+synthesis module caches them per problem structure), and the results come back in input order,
+so a sweep gives the same list whatever the number of processes. A point whose design fails
+(:class:`~paperlib.synthesis.SynthesisError`) is kept, with its error and ``None`` numbers; it
+is never dropped nor turned into NaN. Warnings raised inside a design (e.g. cvxpy's
+"Solution may be inaccurate" before a tolerance retry) are recorded in the point, not printed,
+so notebook output stays deterministic.
+"""
+from __future__ import annotations
+
+import contextlib
+import math
+import multiprocessing
+import os
+import sys
+import time
+import warnings
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .synthesis import SynthesisError, h2hinfsyn_lmi, mixed_index
+
+__all__ = ["SweepPoint", "pareto_sweep", "alpha_sweep", "refine_alpha", "successful",
+           "failed", "best_point", "START_METHOD"]
+
+#: Default multiprocessing start method. "fork" (Linux) starts workers without re-importing;
+#: measured 27 s against 39 s for "spawn" on a 6-point sweep; both work (spawn: clean interpreters).
+START_METHOD = "fork"
+
+#: Environment set for spawned workers: one BLAS/OpenMP thread each (the pool is the
+#: parallelism; two multi-threaded workers on two cores would oversubscribe them).
+WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One design of a sweep.
+
+    Attributes
+    ----------
+    parameter : float
+        The swept value (``alpha1`` for the Pareto sweep, ``alpha`` for the alpha sweep).
+    alpha1, alpha2 : float
+        Objective weights of eq. (34).
+    lyapunov_scale : float
+        ``alpha`` of ``P2 = alpha P_inf`` (1 for eq. 33).
+    gamma1_bound, gamma2_bound : float or None
+        LMI bounds (what the paper reports, Remark 2); None if the design failed.
+    gamma1, gamma2 : float or None
+        Achieved H-inf and H2 norms of the same controller.
+    index_bound, index_achieved : float or None
+        ``alpha1 gamma1^2 + alpha2 gamma2^2`` from the bounds and from the achieved norms.
+    status : str
+        Solver status, or the failure status.
+    wall_time, solve_time : float
+        Time of the design call and solver time inside it [s].
+    error : str or None
+        ``"<ErrorType>: <message>"`` of a failed design, None on success.
+    warnings : tuple of str
+        Distinct warning messages raised during the design (recorded, not printed).
+    """
+
+    parameter: float
+    alpha1: float
+    alpha2: float
+    lyapunov_scale: float
+    gamma1_bound: float | None
+    gamma2_bound: float | None
+    gamma1: float | None
+    gamma2: float | None
+    index_bound: float | None
+    index_achieved: float | None
+    status: str
+    wall_time: float
+    solve_time: float
+    error: str | None = None
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def ok(self) -> bool:
+        """True if the design succeeded (verified controller)."""
+        return self.error is None
+
+
+def successful(points: Iterable[SweepPoint]) -> list[SweepPoint]:
+    """The points whose design succeeded, in order."""
+    return [p for p in points if p.ok]
+
+
+def failed(points: Iterable[SweepPoint]) -> list[SweepPoint]:
+    """The points whose design failed, in order."""
+    return [p for p in points if not p.ok]
+
+
+def best_point(points: Iterable[SweepPoint], key: str = "index_bound") -> SweepPoint:
+    """Successful point with the smallest ``key`` (first one on ties, i.e. deterministic)."""
+    good = successful(points)
+    if not good:
+        raise ValueError("no successful point to choose from")
+    return min(good, key=lambda p: getattr(p, key))
+
+
+# --------------------------------------------------------------------------------------------
+# one point (runs in the workers)
+# --------------------------------------------------------------------------------------------
+#: The design function; tests replace it (module attribute, looked up at call time).
+design_function: Callable[..., Any] = h2hinfsyn_lmi
+
+_WORKER: dict[str, Any] = {}
+
+
+def _evaluate(P: Any, nmeas: int, ncon: int, nz2: int, parameter: float, a1: float, a2: float,
+              alpha: float, kwargs: dict[str, Any], design: Callable[..., Any] | None = None
+              ) -> SweepPoint:
+    design = design_function if design is None else design
+    start = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            d = design(P, nmeas, ncon, nz2, weights=(a1, a2), lyapunov_scale=alpha, **kwargs)
+            error = None
+        except SynthesisError as exc:
+            d, error = None, f"{type(exc).__name__}: {exc}"
+            status = getattr(exc, "status", None) or "error"
+    messages = tuple(dict.fromkeys(str(w.message) for w in caught))
+    if d is None:
+        return SweepPoint(float(parameter), float(a1), float(a2), float(alpha), None, None, None,
+                          None, None, None, status, time.perf_counter() - start, 0.0, error,
+                          messages)
+    g1b, g2b, g1, g2 = (None if v is None else float(v)
+                        for v in (d.gamma1_bound, d.gamma2_bound, d.gamma1, d.gamma2))
+    ib = None if None in (g1b, g2b) else mixed_index(a1, a2, g1b, g2b)
+    ia = None if None in (g1, g2) else mixed_index(a1, a2, g1, g2)
+    return SweepPoint(float(parameter), float(a1), float(a2), float(alpha), g1b, g2b, g1, g2,
+                      ib, ia, str(d.status), float(d.wall_time), float(d.solve_time), None,
+                      messages)
+
+
+def _pack(P: Any) -> tuple:
+    """Picklable form of a StateSpace (python-control's StateSpace itself is not picklable)."""
+    import control as ct
+
+    if isinstance(P, ct.TransferFunction):
+        P = ct.ss(P)
+    if not isinstance(P, ct.StateSpace):
+        return ("raw", P)    # anything else is sent as it is (must be picklable)
+    return (np.asarray(P.A), np.asarray(P.B), np.asarray(P.C), np.asarray(P.D),
+            list(P.input_labels), list(P.output_labels), P.name)
+
+
+def _unpack(packed: tuple) -> Any:
+    import control as ct
+
+    if isinstance(packed[0], str):   # ("raw", P)
+        return packed[1]
+    A, B, C, D, inputs, outputs, name = packed
+    return ct.ss(A, B, C, D, inputs=inputs, outputs=outputs, name=name)
+
+
+def _init_worker(packed: tuple, nmeas: int, ncon: int, nz2: int, kwargs: dict[str, Any],
+                 design: Callable[..., Any]) -> None:
+    _WORKER.update(P=_unpack(packed), nmeas=nmeas, ncon=ncon, nz2=nz2, kwargs=kwargs,
+                   design=design)
+
+
+def _worker_task(task: tuple[float, float, float, float]) -> SweepPoint:
+    w = _WORKER
+    return _evaluate(w["P"], w["nmeas"], w["ncon"], w["nz2"], *task, w["kwargs"], w["design"])
+
+
+@contextlib.contextmanager
+def _environment(env: dict[str, str]) -> Iterator[None]:
+    old = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _progress_bar(total: int, desc: str):
+    """A deterministic tqdm bar on stderr: no rates or times, one line per update."""
+    from tqdm.std import tqdm
+
+    return tqdm(total=total, desc=desc, file=sys.stderr, mininterval=0, miniters=1, ncols=72,
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt}", ascii=True)
+
+
+def _run_tasks(P: Any, nmeas: int, ncon: int, nz2: int,
+               tasks: Sequence[tuple[float, float, float, float]], processes: int,
+               kwargs: dict[str, Any], progress: bool, desc: str,
+               start_method: str | None) -> list[SweepPoint]:
+    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
+        raise ValueError(f"processes = {processes!r} is out of range: allowed integer >= 1")
+    bar = _progress_bar(len(tasks), desc) if progress else None
+    out: list[SweepPoint] = []
+    try:
+        if processes == 1 or len(tasks) <= 1:
+            for task in tasks:
+                out.append(_evaluate(P, nmeas, ncon, nz2, *task, kwargs))
+                if bar is not None:
+                    bar.update(1)
+        else:
+            method = START_METHOD if start_method is None else start_method
+            ctx = multiprocessing.get_context(method)
+            env = WORKER_ENV if method != "fork" else {}
+            with _environment(env):
+                pool = ctx.Pool(min(processes, len(tasks)), initializer=_init_worker,
+                                initargs=(_pack(P), nmeas, ncon, nz2, kwargs, design_function))
+            with pool:
+                # imap keeps input order; chunksize 1 balances designs of unequal cost
+                for point in pool.imap(_worker_task, tasks, chunksize=1):
+                    out.append(point)
+                    if bar is not None:
+                        bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    return out
+
+
+def _weights(alpha1: float) -> tuple[float, float]:
+    a1 = float(alpha1)
+    if not (math.isfinite(a1) and 0.0 <= a1 <= 1.0):
+        raise ValueError(f"alpha1 = {alpha1!r} is out of range: allowed [0, 1]")
+    return a1, 1.0 - a1
+
+
+# --------------------------------------------------------------------------------------------
+# public sweeps
+# --------------------------------------------------------------------------------------------
+def pareto_sweep(P: Any, nmeas: int, ncon: int, nz2: int, alpha1_values: Iterable[float],
+                 processes: int = 2, progress: bool = False, start_method: str | None = None,
+                 **design_kwargs: Any) -> list[SweepPoint]:
+    """Trade-off curve of Fig. 4: one design per ``alpha1`` (``alpha2 = 1 - alpha1``), P2 = P_inf.
+
+    Parameters
+    ----------
+    P, nmeas, ncon, nz2
+        Generalized plant in the ``[z_inf; z_2; y]`` layout, as for
+        :func:`~paperlib.synthesis.h2hinfsyn_lmi`.
+    alpha1_values : iterable of float
+        Weights alpha1 in [0, 1].
+    processes : int
+        Worker processes (1 = serial, in this process).
+    progress : bool
+        Show a tqdm bar on stderr.
+    start_method : str, optional
+        Multiprocessing start method; default :data:`START_METHOD`.
+    **design_kwargs
+        Passed to the design (``h2_strictly_proper``, synthesis options such as ``condition``);
+        ``weights`` and ``lyapunov_scale`` are set by the sweep.
+
+    Returns
+    -------
+    list of SweepPoint
+        In the order of ``alpha1_values``; ``parameter`` is alpha1.
+    """
+    _reject(design_kwargs)
+    tasks = []
+    for a in alpha1_values:
+        a1, a2 = _weights(a)
+        tasks.append((a1, a1, a2, 1.0))
+    return _run_tasks(P, nmeas, ncon, nz2, tasks, processes, design_kwargs, progress,
+                      "pareto", start_method)
+
+
+def alpha_sweep(P: Any, nmeas: int, ncon: int, nz2: int, alphas: Iterable[float],
+                weights: tuple[float, float] = (0.6, 0.4), processes: int = 2,
+                progress: bool = True, start_method: str | None = None,
+                **design_kwargs: Any) -> list[SweepPoint]:
+    """Linear search of section 6: one design per Lyapunov scale ``alpha`` (P2 = alpha P_inf).
+
+    Parameters as in :func:`pareto_sweep`; ``weights = (alpha1, alpha2)`` is fixed and
+    ``alphas`` are the scales (> 0). Returns the points in the order of ``alphas``;
+    ``parameter`` is alpha.
+    """
+    _reject(design_kwargs)
+    a1, a2 = (float(w) for w in weights)
+    tasks = []
+    for alpha in alphas:
+        alpha = float(alpha)
+        if not (math.isfinite(alpha) and alpha > 0):
+            raise ValueError(f"alpha = {alpha!r} is out of range: allowed finite > 0")
+        tasks.append((alpha, a1, a2, alpha))
+    return _run_tasks(P, nmeas, ncon, nz2, tasks, processes, design_kwargs, progress,
+                      "alpha", start_method)
+
+
+def refine_alpha(P: Any, nmeas: int, ncon: int, nz2: int, alpha0: float,
+                 bracket: tuple[float, float], tol: float = 1e-3,
+                 weights: tuple[float, float] = (0.6, 0.4), maxiter: int = 40,
+                 **design_kwargs: Any) -> SweepPoint:
+    """Local refinement of the alpha search: minimise the index bound over ``bracket``.
+
+    Bounded Brent search (``scipy.optimize.minimize_scalar(method="bounded")``) of
+    ``alpha1 gamma1_bound^2 + alpha2 gamma2_bound^2`` over ``alpha`` in ``bracket``, to an
+    ``alpha`` tolerance ``tol``. A failed design counts as ``+inf``. ``alpha0`` (the best grid
+    value) is evaluated too, so the result is never worse than it.
+
+    Returns
+    -------
+    SweepPoint
+        The best point evaluated (``parameter`` = alpha); raises ValueError if none succeeded.
+    """
+    from scipy.optimize import minimize_scalar
+
+    _reject(design_kwargs)
+    lo, hi = (float(b) for b in bracket)
+    if not (0 < lo < hi and math.isfinite(hi)):
+        raise ValueError(f"bracket = {bracket!r}: expected 0 < low < high")
+    if not lo <= float(alpha0) <= hi:
+        raise ValueError(f"alpha0 = {alpha0!r} is outside the bracket {bracket!r}")
+    a1, a2 = (float(w) for w in weights)
+    seen: dict[float, SweepPoint] = {}
+
+    def point(alpha: float) -> SweepPoint:
+        alpha = float(alpha)
+        if alpha not in seen:
+            seen[alpha] = _evaluate(P, nmeas, ncon, nz2, alpha, a1, a2, alpha, design_kwargs)
+        return seen[alpha]
+
+    def objective(alpha: float) -> float:
+        p = point(alpha)
+        return math.inf if p.index_bound is None else p.index_bound
+
+    point(alpha0)
+    minimize_scalar(objective, bounds=(lo, hi), method="bounded",
+                    options={"xatol": float(tol), "maxiter": int(maxiter)})
+    return best_point([seen[k] for k in sorted(seen)])
+
+
+def _reject(kwargs: dict[str, Any]) -> None:
+    clash = sorted({"weights", "lyapunov_scale"} & set(kwargs))
+    if clash:
+        raise TypeError(f"{clash} are set by the sweep and cannot be passed")
