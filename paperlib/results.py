@@ -72,3 +72,39 @@ def record_reading(reading: dict[str, Any], path: Path = RESULTS_PATH) -> None:
     data = load(path)
     data["reading"] = reading
     _write(data, path)
+
+
+#: Section-6 quantities of the paper-vs-ours table, in table order.
+TABLE_QUANTITIES: tuple[str, ...] = (
+    "hinf_alone.gamma1", "h2_alone.gamma2", "mixed.gamma1", "mixed.gamma2", "mixed.index",
+    "scaled.alpha", "scaled.gamma1", "scaled.gamma2", "scaled.index",
+)
+
+
+def markdown_table(data: dict[str, Any] | None = None) -> str:
+    """Paper-vs-ours Markdown table of ``data`` (default: :func:`load`), 3 significant digits.
+
+    Columns ``quantity | paper | ours | bound | achieved | relative deviation``; the rows are
+    :data:`TABLE_QUANTITIES` then any other recorded quantity (sorted). A quantity not in
+    ``data`` reads "not computed"; a missing bound/achieved value "-". The relative deviation
+    is ``|ours - paper| / |paper|``. Ends with a newline.
+    """
+    data = load() if data is None else data
+    q = data.get("quantities", {})
+    names = list(TABLE_QUANTITIES) + sorted(n for n in q if n not in TABLE_QUANTITIES)
+
+    def f(x: float | None) -> str:
+        return "-" if x is None else f"{float(x):.3g}"
+
+    lines = ["| quantity | paper | ours | bound | achieved | relative deviation |",
+             "|---|---|---|---|---|---|"]
+    for name in names:
+        paper = get(name).value
+        row = q.get(name)
+        if row is None or row.get("ours") is None:
+            lines.append(f"| {name} | {f(paper)} | not computed | - | - | - |")
+            continue
+        dev = abs(float(row["ours"]) - paper) / abs(paper)
+        lines.append(f"| {name} | {f(paper)} | {f(row['ours'])} | {f(row.get('bound'))} | "
+                     f"{f(row.get('achieved'))} | {dev:.3g} |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,27 @@
+"""The README's "Paper vs. ours" table is exactly results.markdown_table() of figures/results.json."""
+from pathlib import Path
+
+from paperlib import results
+
+README = Path(__file__).resolve().parent.parent / "README.md"
+START = "<!-- paper-vs-ours:start -->"
+END = "<!-- paper-vs-ours:end -->"
+
+
+def test_readme_table_matches_results():
+    text = README.read_text()
+    assert START in text and END in text, "README lacks the paper-vs-ours markers"
+    table = text.split(START, 1)[1].split(END, 1)[0].strip("\n") + "\n"
+    assert table == results.markdown_table(), (
+        "README table is stale: paste paperlib.results.markdown_table() between the markers")
+
+
+def test_markdown_table_shape():
+    data = {"reading": {}, "quantities": {
+        "mixed.gamma1": {"paper": 0.241, "ours": 0.482, "bound": 0.482, "achieved": 0.3,
+                         "notebook": "04"}}}
+    lines = results.markdown_table(data).splitlines()
+    assert lines[0] == "| quantity | paper | ours | bound | achieved | relative deviation |"
+    assert len(lines) == 2 + len(results.TABLE_QUANTITIES)
+    assert "| mixed.gamma1 | 0.241 | 0.482 | 0.482 | 0.3 | 1 |" in lines
+    assert "| hinf_alone.gamma1 | 0.219 | not computed | - | - | - |" in lines
