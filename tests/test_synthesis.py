@@ -378,6 +378,9 @@ def test_beam_regularized_vs_riccati(gp):
 # --------------------------------------------------------------------------------------------
 # 7. property test: verified design or typed error, never NaN
 # --------------------------------------------------------------------------------------------
+PROPERTY_OUTCOMES: list[str] = []   # "design" or the error class, for reporting
+
+
 @settings(max_examples=25, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(seed=st.integers(0, 2 ** 31 - 1), n=st.integers(2, 4),
@@ -396,6 +399,8 @@ def test_property_verified_or_typed_error(seed, n, kind):
             check_design(P, d, nz_inf=1, nz2=1)
     except SynthesisError as exc:
         assert type(exc) is not SynthesisError or exc.status is not None
+        PROPERTY_OUTCOMES.append(f"{kind}:{type(exc).__name__}")
         return
+    PROPERTY_OUTCOMES.append(f"{kind}:design")
     assert d.status in ("optimal", "optimal_inaccurate")
     assert "OK" in d.diagnostics["verification"]
