@@ -179,7 +179,7 @@ def test_random_h2_vs_riccati():
         check_design(P, d)
         assert d.gamma2 == pytest.approx(ref, rel=5e-3), seed
         assert d.gamma2 >= ref * (1 - 1e-6), seed   # cannot beat the Riccati optimum
-    assert returned >= 8   # measured: 9 of seeds 0-11
+    assert returned >= 8   # measured: 8 of seeds 0-11 (4 VerificationError)
 
 
 def test_random_hinf_vs_riccati():
