@@ -45,6 +45,7 @@ __all__ = ["Design", "SynthesisOptions", "hinfsyn_lmi", "h2syn_lmi", "h2hinfsyn_
            "NotStabilizableError", "VerificationError"]
 
 
+DEBUG_LOG: list | None = None   # set to a list to record every solve (benchmarks)
 MIN_WEIGHT = 1e-6   # smallest objective weight used for a level variable (see h2hinfsyn_lmi)
 
 # --------------------------------------------------------------------------------------------
@@ -68,9 +69,12 @@ class SynthesisOptions:
         (0.002 = 0.2 %; the H-inf level then rises by at most about 0.1 %).
     condition : bool
         Run the conditioning stage (bounded X, Y, maximal margin of [[Y, I], [I, X]]).
-    rho_factor : float
-        Conditioning stage bound ``X, Y <= rho I`` with ``rho = rho_factor * max(eig X, eig Y)``
-        of the optimal solution.
+    condition_tol : float
+        Solver tolerance of the conditioning stage (it only needs a well-centred feasible
+        point; at 1e-8 it crept for 140-200 iterations on the beam, at 1e-6 it took ~25).
+    rho_values : tuple of float
+        Conditioning stage bounds ``X, Y <= rho I`` (in the scaled coordinates, where the
+        data and the levels are O(1)), tried smallest first.
     minreal, balance, io_scale : bool
         Plant preprocessing: minimal realization, diagonal (Osborne) state balancing,
         input/output scaling of u and y. Balancing is off by default: on the beam plant built
@@ -103,7 +107,8 @@ class SynthesisOptions:
     margin: float | None = None
     relax: float = 2e-3
     condition: bool = True
-    rho_factor: float = 10.0
+    condition_tol: float = 1e-6
+    rho_values: tuple[float, ...] = (1e3, 1e5, 1e7)
     minreal: bool = True
     balance: bool = False
     io_scale: bool = True
@@ -121,7 +126,9 @@ class SynthesisOptions:
         if self.margin is not None:
             _check_positive("margin", self.margin, allow_zero=True)
         _check_positive("relax", self.relax, allow_zero=True, upper=1.0)
-        _check_positive("rho_factor", self.rho_factor)
+        if not self.rho_values or any(not np.isfinite(r) or r <= 0 for r in self.rho_values):
+            raise ValueError(f"rho_values = {self.rho_values!r} is out of range: allowed a "
+                             "non-empty tuple of finite values > 0")
         _check_positive("static_regularization", self.static_regularization, upper=1e-2)
         _check_positive("verify_rtol", self.verify_rtol, allow_zero=True)
         if self.time_scale is not None:
@@ -252,6 +259,7 @@ class _Plant:
     su: np.ndarray
     sy: np.ndarray
     info: dict
+    zs: float = 1.0      # uniform scale of every z row (levels mu, nu scale by zs^2)
 
     @property
     def dims(self) -> tuple[int, int, int, int, int]:
@@ -489,6 +497,7 @@ class _Problem:
         return cons
 
     def solve(self, values: dict[str, Any], opts: SynthesisOptions) -> tuple[str, int, float]:
+        """Set the parameter values, solve with Clarabel; (status, iterations, solve time)."""
         for k, val in values.items():
             if k in self.p:
                 self.p[k].value = val
@@ -503,6 +512,9 @@ class _Problem:
         stats = self.problem.solver_stats
         iters = int(stats.num_iters or 0) if stats is not None else 0
         t_solve = float(stats.solve_time or 0.0) if stats is not None else 0.0
+        if DEBUG_LOG is not None:
+            DEBUG_LOG.append((self.s.conditioning, str(self.problem.status), iters, t_solve,
+                              opts.solver_tol))
         return str(self.problem.status), iters, t_solve
 
     def values(self) -> dict[str, np.ndarray]:
@@ -581,7 +593,8 @@ def _plant_values(pl: _Plant, spec: _Spec) -> dict[str, np.ndarray]:
     vals = {"A": pl.A, "B1": pl.B1, "B2": pl.B2, "C2": pl.C2, "D21": pl.D21}
     rows = {"inf": slice(0, spec.nz_inf), "2": slice(nz - spec.nz2, nz)}
     for tag, sl in rows.items():
-        vals.update({f"C1_{tag}": pl.C1[sl], f"D11_{tag}": pl.D11[sl], f"D12_{tag}": pl.D12[sl]})
+        vals.update({f"C1_{tag}": pl.zs * pl.C1[sl], f"D11_{tag}": pl.zs * pl.D11[sl],
+                     f"D12_{tag}": pl.zs * pl.D12[sl]})
     return vals
 
 
@@ -611,7 +624,124 @@ def _status_check(status: str, opts: SynthesisOptions, stage: str) -> None:
     raise SolverError(f"the {stage} stage did not reach an accurate optimum", status=status)
 
 
+def _values(pl: _Plant, spec: _Spec, opts: SynthesisOptions) -> dict[str, Any]:
+    """Parameter values of the LMI problem for one plant scaling.
+
+    The objective is kept in original units: mu = zs^2 gamma1^2 and nu = zs^2 gamma2^2 / w0 in
+    the scaled problem, so the coefficients carry 1/zs^2 and w0/zs^2.
+    """
+    values = _plant_values(pl, spec)
+    z2 = pl.zs ** 2
+    values.update(eps=opts.lmi_margin, h=0.0, c_mu=spec.c_mu / z2, c_nu=spec.c_nu * pl.w0 / z2,
+                  alpha=spec.alpha, radius=opts.variable_radius,
+                  mu_max=None if spec.mu_max is None else spec.mu_max * z2)
+    return values
+
+
+LEVEL_RANGE = (1e-2, 1e2)   # scaled levels mu, nu outside this range trigger a z rescaling
+
+
+def _level_rescaled(pl: _Plant, sol: dict[str, np.ndarray]) -> _Plant | None:
+    """Plant with z scaled so that the larger scaled level is 1, or None if it is O(1).
+
+    With levels of 1e4 (gamma ~ 100) the Lyapunov variables reach 1e6 and the solver's
+    relative feasibility tolerance lets [[Y, I], [I, X]] lose definiteness (measured on random
+    plants: every candidate then failed verification); scaling all of z by one factor keeps
+    the ratio of the two objectives and the optimal controller.
+    """
+    level = max(float(sol.get("mu", 0.0)), float(sol.get("nu", 0.0)))
+    if level <= 0 or LEVEL_RANGE[0] <= level <= LEVEL_RANGE[1]:
+        return None
+    return dataclasses.replace(pl, zs=float(pl.zs / np.sqrt(level)))
+
+
+XB_COND_MAX = 1e6   # cond([[Y, I], [I, X]]) above this triggers a Lyapunov balancing
+
+
+def _lyapunov_transform(sol: dict[str, np.ndarray]) -> np.ndarray | None:
+    """State transformation x = T x' balancing X and Y, or None if they are well conditioned.
+
+    Under x = T x' the variables become X' = T^T X T and Y' = T^-1 Y T^-T. With Y = R R^T and
+    R^T X R = U S^2 U^T, T = R U S^-1/2 gives X' = Y' = S (the balancing of Gramians, applied
+    to the LMI's Lyapunov variables). On unstable random plants the optimum had X up to 1e6
+    with Y down to 1e-4; the solver's relative tolerance then lost [[Y, I], [I, X]] > 0 and
+    every reconstructed controller failed verification (28 of 60 random designs); balanced,
+    58 of 60 verified.
+    """
+    X, Y = (sol["X"] + sol["X"].T) / 2, (sol["Y"] + sol["Y"].T) / 2
+    n = X.shape[0]
+    ev = np.linalg.eigvalsh(np.block([[Y, np.eye(n)], [np.eye(n), X]]))
+    if ev[0] > 0 and ev[-1] / ev[0] < XB_COND_MAX:
+        return None
+    ey, Vy = np.linalg.eigh(Y)
+    if ey[0] <= 0:
+        return None
+    R = Vy * np.sqrt(ey)
+    ex, U = np.linalg.eigh(R.T @ X @ R)
+    if ex[0] <= 0:
+        return None
+    return R @ U * ex ** -0.25
+
+
 RETRY_TOLERANCES = (1e-6, 1e-5)   # looser Clarabel tolerances tried after a failed solve
+PROBE_TOL = 1e-5                  # tolerance of the scaling probe (only X, Y, levels are used)
+_PROBE_CACHE: dict[bytes, tuple[float, np.ndarray | None]] = {}
+
+
+def _probe_key(pl: _Plant, spec: _Spec) -> bytes:
+    parts = [np.ascontiguousarray(getattr(pl, k)).tobytes()
+             for k in ("A", "B1", "B2", "C1", "D11", "D12", "C2", "D21")]
+    tag = repr((spec.nz_inf, spec.nz2, spec.h2_strictly_proper, pl.A.shape)).encode()
+    return b"|".join([tag] + parts)
+
+
+def _with_scaling(pl: _Plant, zs: float, T: np.ndarray | None) -> _Plant:
+    pl = dataclasses.replace(pl, zs=zs, info=dict(pl.info, z_scale=zs,
+                                                  lyapunov_balanced=T is not None))
+    if T is None:
+        return pl
+    Ti = np.linalg.inv(T)
+    pl.info["lyapunov_balance_cond"] = float(np.linalg.cond(T))
+    return dataclasses.replace(pl, A=Ti @ pl.A @ T, B1=Ti @ pl.B1, B2=Ti @ pl.B2,
+                               C1=pl.C1 @ T, C2=pl.C2 @ T)
+
+
+def _scaled_by_probe(pl: _Plant, spec: _Spec, base: dict, opts: SynthesisOptions
+                     ) -> tuple[_Plant, int, float]:
+    """Level (z) scaling and Lyapunov balancing of the plant, from a loose probe solve.
+
+    The probe is a canonical problem of the same channels (unit weights, one Lyapunov matrix,
+    no cap), solved at :data:`PROBE_TOL`, so its result depends on the plant alone: it is
+    cached per plant, which makes sweeps over weights or Lyapunov scale pay it once and keeps
+    every design independent of the order of the calls. A failed probe leaves the plant as it
+    is (the main solve then reports its own failure).
+    """
+    key = _probe_key(pl, spec)
+    if key in _PROBE_CACHE:
+        return _with_scaling(pl, *_PROBE_CACHE[key]), 0, 0.0
+    canon = _Spec(nz_inf=spec.nz_inf, nz2=spec.nz2, c_mu=1.0 if spec.nz_inf else 0.0,
+                  c_nu=1.0 if spec.nz2 else 0.0, h2_strictly_proper=spec.h2_strictly_proper)
+    prob = _compiled(_Structure(conditioning=False, **dict(
+        base, mu_cap=False, h2_lmi=not (spec.nz_inf and spec.nz2))))
+    popts = dataclasses.replace(opts, solver_tol=max(PROBE_TOL, opts.solver_tol), gap_tol=None)
+    iters, t_solve, zs, T = 0, 0.0, pl.zs, None
+    try:
+        for step in ("level", "lyapunov"):
+            work = _with_scaling(pl, zs, None)
+            _, it, ts, _ = _solve_with_retries(prob, _values(work, canon, popts), popts, "probe")
+            iters, t_solve = iters + it, t_solve + ts
+            if step == "level":
+                new = _level_rescaled(work, prob.values())
+                if new is None:
+                    T = _lyapunov_transform(prob.values())
+                    break
+                zs = new.zs
+            else:
+                T = _lyapunov_transform(prob.values())
+    except SynthesisError:
+        zs, T = pl.zs, None
+    _PROBE_CACHE[key] = (zs, T)
+    return _with_scaling(pl, zs, T), iters, t_solve
 
 
 def _solve_with_retries(prob: _Problem, values: dict, opts: SynthesisOptions,
@@ -647,41 +777,93 @@ def _run(P: Any, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions) -> 
     pl = _prepare(P, nmeas, ncon, opts)
     n, nw, nu, nz, ny = pl.dims
     nh_zero, d2_zero = _nh_zero(pl, spec)
-    # objective in original units: mu = gamma1^2 (time-scale free), nu_orig = w0 * nu'
-    c_nu = spec.c_nu * pl.w0
-    mu_max = None if spec.mu_max is None else spec.mu_max
+    mu_max = spec.mu_max
     # [[He, Bb], [Bb', -alpha I]] < 0 is a principal block of the H-inf LMI when alpha >= 1
     h2_lmi = not (spec.nz_inf and spec.nz2 and spec.alpha >= 1.0)
     base = dict(n=n, nw=nw, nu=nu, ny=ny, nz_inf=spec.nz_inf, nz2=spec.nz2, nh_zero=nh_zero,
                 d2_zero=d2_zero, mu_cap=mu_max is not None, radius=opts.variable_radius is not None,
                 h2_lmi=h2_lmi)
-    values = _plant_values(pl, spec)
-    values.update(eps=opts.lmi_margin, h=0.0, c_mu=spec.c_mu, c_nu=c_nu, alpha=spec.alpha,
-                  mu_max=mu_max, radius=opts.variable_radius)
+    pl, it0, ts0 = _scaled_by_probe(pl, spec, base, opts)
     prob = _compiled(_Structure(conditioning=False, **base))
+    values = _values(pl, spec, opts)
     status, iters, t_solve, tol_used = _solve_with_retries(prob, values, opts, "optimisation")
+    iters, t_solve = iters + it0, t_solve + ts0
     sol = prob.values()
     optimum = float(prob.problem.value)
     diag: dict[str, Any] = dict(pl.info, optimum=optimum, stage1_status=status,
                                 solver_tol_used=tol_used, nh_fixed_zero=nh_zero)
-    if opts.condition:
-        cond = _compiled(_Structure(conditioning=True, **base))
-        rho = opts.rho_factor * max(np.linalg.eigvalsh(sol["X"]).max(),
-                                    np.linalg.eigvalsh(sol["Y"]).max(), 1.0)
-        values.update(obj_max=optimum * (1.0 + opts.relax) + opts.lmi_margin, rho=rho)
+    attempts: list[str] = []
+    error: SynthesisError | None = None
+    for relax, sol_try, st_try in _candidates(prob, sol, status, base, values, optimum, opts,
+                                              tol_used, diag, attempts):
         try:
-            st2, it2, ts2 = cond.solve(values, dataclasses.replace(opts, solver_tol=tol_used))
-            iters, t_solve = iters + it2, t_solve + ts2
-            _status_check(st2, opts, "conditioning")
-            sol, status = cond.values(), st2
-            diag.update(conditioning_margin=float(cond.v["t"].value), rho=float(rho))
-        except SynthesisError as exc:  # keep the optimal point, say so
-            diag["conditioning_failed"] = str(exc)
+            design = _finish(P, pl, spec, sol_try, st_try, opts, diag)
+        except (VerificationError, SolverError) as exc:
+            attempts.append(f"relax {relax:g}: {exc.status}")
+            error = exc
+            continue
+        stats = diag["_stats"]
+        info = {k: v for k, v in design.diagnostics.items() if k != "_stats"}
+        info["attempts"] = attempts
+        return dataclasses.replace(design, iterations=iters + stats[0],
+                                   solve_time=t_solve + stats[1], diagnostics=info,
+                                   wall_time=time.perf_counter() - t_start)
+    if error is None:
+        raise SolverError("no candidate solution could be computed: " + "; ".join(attempts),
+                          status="no_candidate")
+    raise error
+
+
+RELAX_LADDER = (1e-2, 3e-2, 1e-1)   # conditioning relaxations tried after a failed verification
+
+
+def _candidates(prob, sol, status, base, values, optimum, opts, tol_used, diag, attempts):
+    """Points to reconstruct, best first.
+
+    The conditioning stage (maximise t with [[Y, I], [I, X]] >= t I, X, Y <= rho I, objective
+    <= (1 + relax) * optimum) is tried for relax = ``opts.relax`` with each bound rho of
+    ``opts.rho_values`` (scaled coordinates, smallest first: a loose bound lets X, Y grow to rho
+    and the solver's relative tolerance then loses definiteness), then the optimum itself, then
+    the larger relaxations of :data:`RELAX_LADDER` (adaptive relaxation).
+
+    Yields (relax, solution, status); solver statistics accumulate in ``diag["_stats"]``.
+    """
+    diag["_stats"] = [0, 0.0]
+    if not opts.condition:
+        yield 0.0, sol, status
+        return
+    cond = _compiled(_Structure(conditioning=True, **base))
+    ladder = [opts.relax] + [r for r in RELAX_LADDER if r > opts.relax]
+    for k, relax in enumerate(ladder):
+        for rho in opts.rho_values:
+            values.update(obj_max=optimum * (1.0 + relax) + opts.lmi_margin, rho=rho)
+            try:
+                st2, it2, ts2, _ = _solve_with_retries(
+                    cond, values, dataclasses.replace(opts, solver_tol=max(tol_used,
+                                                                           opts.condition_tol)),
+                    "conditioning")
+            except SynthesisError as exc:
+                attempts.append(f"conditioning at relax {relax:g}, rho {rho:g}: {exc.status}")
+                continue
+            diag["_stats"][0] += it2
+            diag["_stats"][1] += ts2
+            diag.update(relax_used=relax, rho=float(rho),
+                        conditioning_margin=float(cond.v["t"].value))
+            yield relax, cond.values(), st2
+        if k == 0:
+            diag.update(relax_used=0.0, rho=None, conditioning_margin=None)
+            yield 0.0, sol, status
+
+
+def _finish(P, pl: _Plant, spec: _Spec, sol: dict, status: str, opts: SynthesisOptions,
+            diag: dict) -> Design:
+    """Reconstruct, map back and verify one candidate solution (raises if it fails)."""
+    n, nw, nu, nz, ny = pl.dims
     Ak, Bk, Ck, Dk, cond_xy = _reconstruct(pl, sol)
     Ak, Bk, Ck, Dk = _unscale_controller(pl, Ak, Bk, Ck, Dk)
     K = ct.ss(Ak, Bk, Ck, Dk, inputs=P.output_labels[nz:], outputs=P.input_labels[nw:], name="K")
-    g1b = _bound(sol, "mu", spec.nz_inf, 1.0)
-    g2b = _bound(sol, "nu", spec.nz2, pl.w0)
+    g1b = _bound(sol, "mu", spec.nz_inf, 1.0 / pl.zs ** 2)
+    g2b = _bound(sol, "nu", spec.nz2, pl.w0 / pl.zs ** 2)
     diag.update(cond_I_minus_XY=cond_xy,
                 fastest_controller_pole=float(np.abs(np.linalg.eigvals(Ak)).max(initial=0.0)))
     ver = verify(P, K, nz_inf=spec.nz_inf or None, nz2=spec.nz2 or None, gamma1_bound=g1b,
@@ -690,8 +872,8 @@ def _run(P: Any, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions) -> 
     diag["verification"] = ver.summary()
     ver.raise_if_failed()
     return Design(K=K, closed_loop=ver.closed_loop, gamma1_bound=g1b, gamma2_bound=g2b,
-                  gamma1=ver.gamma1, gamma2=ver.gamma2, status=status, iterations=iters,
-                  solve_time=t_solve, wall_time=time.perf_counter() - t_start, diagnostics=diag)
+                  gamma1=ver.gamma1, gamma2=ver.gamma2, status=status, iterations=0,
+                  solve_time=0.0, wall_time=0.0, diagnostics=dict(diag))
 
 
 def _bound(sol: dict[str, np.ndarray], key: str, rows: int, factor: float) -> float | None:
