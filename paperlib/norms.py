@@ -186,7 +186,11 @@ def is_stable(sys, margin: float = 0.0, rtol: float = STABILITY_RTOL) -> bool:
 # H-infinity norm
 # ----------------------------------------------------------------------------------------
 def _sigma_max_at(sys: ct.StateSpace, omegas) -> float:
-    """Largest singular value of ``G(j w)`` over the given (finite) frequencies."""
+    """Largest singular value of ``G(j w)`` over the given (finite) frequencies.
+
+    A frequency at which ``j w I - A`` is singular in floating point (a stable pole within
+    round-off of the axis, e.g. -1e-12) is skipped: this is only a lower-bound check.
+    """
     A, B, C = _balanced(sys)
     D = np.asarray(sys.D, dtype=float)
     n = A.shape[0]
@@ -194,7 +198,10 @@ def _sigma_max_at(sys: ct.StateSpace, omegas) -> float:
     for w in omegas:
         if not np.isfinite(w):
             continue
-        G = D + (C @ np.linalg.solve(1j * w * np.eye(n) - A, B) if n else 0.0)
+        try:
+            G = D + (C @ np.linalg.solve(1j * w * np.eye(n) - A, B) if n else 0.0)
+        except np.linalg.LinAlgError:
+            continue
         best = max(best, float(np.linalg.norm(G, 2)))
     return best
 

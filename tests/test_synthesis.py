@@ -404,3 +404,33 @@ def test_property_fraction_of_designs():
     assert len(PROPERTY_OUTCOMES) >= N_PROPERTY
     designs = sum(o.endswith(":design") for o in PROPERTY_OUTCOMES)
     assert designs / len(PROPERTY_OUTCOMES) >= 0.95, PROPERTY_OUTCOMES
+
+
+# --------------------------------------------------------------------------------------------
+# rigid body: the Riccati route fails, the LMI solves it, shifted Riccati optima converge to it
+# --------------------------------------------------------------------------------------------
+def rigid_body_plant(eps: float) -> ct.StateSpace:
+    """Force -> position 1/(s + eps)^2; w = sensor noise n only; e = -(p + n) weighted by
+    10/(s + 1) into z_1, z_2 = 0.1 u; y = e. At eps = 0 the rigid mode is on the imaginary
+    axis and not driven by w, so [A - jwI, B1; C2, D21] loses rank at w = 0."""
+    A = np.array([[-eps, 1.0, 0.0], [0.0, -eps, 0.0], [-10.0, 0.0, -1.0]])
+    B = np.array([[0.0, 0.0], [0.0, 1.0], [-10.0, 0.0]])
+    C = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
+    D = np.array([[0.0, 0.0], [0.0, 0.1], [-1.0, 0.0]])
+    return ct.ss(A, B, C, D)
+
+
+def test_rigid_body_riccati_fails_lmi_solves_and_shifted_riccati_converges():
+    P0 = rigid_body_plant(0.0)
+    with pytest.raises(Exception):
+        ct.hinfsyn(P0, 1, 1)
+    d = hinfsyn_lmi(P0, 1, 1)
+    check_design(P0, d)
+    # Riccati optima of the shifted (regular) plants; their own controllers are unreliable
+    # here (measured: achieved norms 2.59, inf, 3.27), so the returned levels are compared
+    gammas = [ct.hinfsyn(rigid_body_plant(eps), 1, 1)[2] for eps in (1e-1, 1e-2, 1e-3)]
+    assert abs(gammas[2] - gammas[1]) < abs(gammas[1] - gammas[0])      # converging
+    limit = gammas[-1]
+    # the infimum is not attained at eps = 0 (closed-loop pole -> 0); measured 0.55 % above
+    assert d.gamma1 == pytest.approx(limit, rel=1e-2)
+    assert d.gamma1_bound >= limit * (1 - 1e-3)    # no certificate below the infimum
