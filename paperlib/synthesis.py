@@ -691,8 +691,7 @@ _PROBE_CACHE: dict[bytes, tuple[float, np.ndarray | None]] = {}
 def _probe_key(pl: _Plant, spec: _Spec) -> bytes:
     parts = [np.ascontiguousarray(getattr(pl, k)).tobytes()
              for k in ("A", "B1", "B2", "C1", "D11", "D12", "C2", "D21")]
-    tag = repr((spec.nz_inf, spec.nz2, spec.h2_strictly_proper, pl.A.shape)).encode()
-    return b"|".join([tag] + parts)
+    return b"|".join([repr((spec, pl.A.shape)).encode()] + parts)
 
 
 def _with_scaling(pl: _Plant, zs: float, T: np.ndarray | None) -> _Plant:
@@ -710,25 +709,23 @@ def _scaled_by_probe(pl: _Plant, spec: _Spec, base: dict, opts: SynthesisOptions
                      ) -> tuple[_Plant, int, float]:
     """Level (z) scaling and Lyapunov balancing of the plant, from a loose probe solve.
 
-    The probe is a canonical problem of the same channels (unit weights, one Lyapunov matrix,
-    no cap), solved at :data:`PROBE_TOL`, so its result depends on the plant alone: it is
-    cached per plant, which makes sweeps over weights or Lyapunov scale pay it once and keeps
-    every design independent of the order of the calls. A failed probe leaves the plant as it
-    is (the main solve then reports its own failure).
+    The probe is the problem itself solved at :data:`PROBE_TOL`; only its levels and X, Y
+    are used. A probe of a canonical problem (unit weights) cached for a whole sweep was
+    tried first: at weights (0.95, 0.05) its balancing left the main solve creeping to the
+    iteration limit and the retry returned a point 14 % worse than a known feasible one. The
+    result is cached per (plant, problem), so a repeated call gives the same design. A failed
+    probe leaves the plant as it is (the main solve then reports its own failure).
     """
     key = _probe_key(pl, spec)
     if key in _PROBE_CACHE:
         return _with_scaling(pl, *_PROBE_CACHE[key]), 0, 0.0
-    canon = _Spec(nz_inf=spec.nz_inf, nz2=spec.nz2, c_mu=1.0 if spec.nz_inf else 0.0,
-                  c_nu=1.0 if spec.nz2 else 0.0, h2_strictly_proper=spec.h2_strictly_proper)
-    prob = _compiled(_Structure(conditioning=False, **dict(
-        base, mu_cap=False, h2_lmi=not (spec.nz_inf and spec.nz2))))
+    prob = _compiled(_Structure(conditioning=False, **base))
     popts = dataclasses.replace(opts, solver_tol=max(PROBE_TOL, opts.solver_tol), gap_tol=None)
     iters, t_solve, zs, T = 0, 0.0, pl.zs, None
     try:
         for step in ("level", "lyapunov"):
             work = _with_scaling(pl, zs, None)
-            _, it, ts, _ = _solve_with_retries(prob, _values(work, canon, popts), popts, "probe")
+            _, it, ts, _ = _solve_with_retries(prob, _values(work, spec, popts), popts, "probe")
             iters, t_solve = iters + it, t_solve + ts
             if step == "level":
                 new = _level_rescaled(work, prob.values())
