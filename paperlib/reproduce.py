@@ -212,6 +212,10 @@ def main(argv: Iterable[str] | None = None) -> int:
         times.append((rel, elapsed))
         print(f"[{i}/{len(notebooks)}] done    {rel} in {elapsed:.1f} s", flush=True)
     print(f"all {len(times)} notebook(s) in {time.perf_counter() - total:.1f} s")
+    from .results import RESULTS_PATH, update_readme
+    if RESULTS_PATH.exists():
+        state = "updated" if update_readme() else "unchanged"
+        print(f"README paper-vs-ours table {state} from {RESULTS_PATH.relative_to(REPO_ROOT)}")
     return 0
 
 

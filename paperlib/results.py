@@ -108,3 +108,26 @@ def markdown_table(data: dict[str, Any] | None = None) -> str:
         lines.append(f"| {name} | {f(paper)} | {f(row['ours'])} | {f(row.get('bound'))} | "
                      f"{f(row.get('achieved'))} | {dev:.3g} |")
     return "\n".join(lines) + "\n"
+
+
+README_PATH = Path(__file__).resolve().parent.parent / "README.md"
+README_START = "<!-- paper-vs-ours:start -->"
+README_END = "<!-- paper-vs-ours:end -->"
+
+
+def update_readme(readme: Path = README_PATH, data: dict[str, Any] | None = None) -> bool:
+    """Write :func:`markdown_table` between the README's paper-vs-ours markers.
+
+    Called by ``make reproduce`` after the notebooks, so the README shows what this run
+    computed. Returns True if the file changed.
+    """
+    text = readme.read_text()
+    if README_START not in text or README_END not in text:
+        raise ValueError(f"{readme} lacks the {README_START} / {README_END} markers")
+    head, rest = text.split(README_START, 1)
+    tail = rest.split(README_END, 1)[1]
+    new = f"{head}{README_START}\n{markdown_table(data)}{README_END}{tail}"
+    if new == text:
+        return False
+    readme.write_text(new)
+    return True

@@ -4,8 +4,8 @@ from pathlib import Path
 from paperlib import results
 
 README = Path(__file__).resolve().parent.parent / "README.md"
-START = "<!-- paper-vs-ours:start -->"
-END = "<!-- paper-vs-ours:end -->"
+START = results.README_START
+END = results.README_END
 
 
 def test_readme_table_matches_results():
@@ -25,3 +25,14 @@ def test_markdown_table_shape():
     assert len(lines) == 2 + len(results.TABLE_QUANTITIES)
     assert "| mixed.gamma1 | 0.241 | 0.482 | 0.482 | 0.3 | 1 |" in lines
     assert "| hinf_alone.gamma1 | 0.219 | not computed | - | - | - |" in lines
+
+
+def test_update_readme_replaces_only_the_table(tmp_path):
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro\n{START}\nold\n{END}\noutro\n")
+    data = {"reading": {}, "quantities": {}}
+    assert results.update_readme(readme, data)
+    text = readme.read_text()
+    assert text.startswith("intro\n") and text.endswith("outro\n") and "old" not in text
+    assert results.markdown_table(data) in text
+    assert not results.update_readme(readme, data)       # idempotent
