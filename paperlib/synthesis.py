@@ -11,13 +11,18 @@ N; here: Y, X, Kh, Lh, Mh, Nh). Plant (paper eq. 22, python-control naming)::
 and controller ``u = K y`` (``P.lft(K)`` is the closed loop w -> z).
 
 Numerics (see ``shared/notes/lmi-numerics.md``): the plant is reduced to a minimal
-realization, diagonally balanced, time scaled (s = w0 s') and input/output scaled before the
-LMIs are built; every strict LMI carries a margin tied to the solver tolerance; after the
-optimum a conditioning stage relaxes the objective by ``relax`` and maximises the smallest
-eigenvalue of [[Y, I], [I, X]] with X, Y bounded; the controller is reconstructed from a
-balanced factorization of I - XY with linear solves and mapped back to the original
-coordinates. Every returned controller is verified on the *original* plant
-(:func:`paperlib.norms.verify`): closed loop stable and achieved norms not above the LMI bounds.
+realization, time scaled (s = w0 s') and input/output scaled; a loose probe solve of the same
+problem then gives the levels and the Lyapunov variables X, Y, from which z is rescaled (levels
+O(1)) and the states are transformed so that X and Y become equal and diagonal (a balancing
+of the LMI's own Lyapunov variables: without it, X ~ 1e6 against Y ~ 1e-4 let the solver's
+relative tolerance break [[Y, I], [I, X]] > 0 and the controllers failed verification). Every
+strict LMI carries a margin tied to the solver tolerance; after the optimum a conditioning
+stage relaxes the objective by ``relax`` and maximises the smallest eigenvalue of
+[[Y, I], [I, X]] with X, Y <= rho I (rho and relax increased adaptively when a candidate
+fails); the controller is reconstructed from a balanced factorization of I - XY with linear
+solves and mapped back to the original coordinates. Every returned controller is verified on
+the *original* plant (:func:`paperlib.norms.verify`): closed loop stable and achieved norms not
+above the LMI bounds.
 
 The compiled cvxpy problems take the plant data as Parameters (DPP), so designs on plants of
 the same dimensions (sweeps over weights, Lyapunov scale or readings of the paper) re-use
@@ -196,11 +201,6 @@ class Design:
     solve_time: float
     wall_time: float
     diagnostics: dict = field(default_factory=dict)
-
-    @property
-    def index(self) -> float | None:
-        """Not defined on the design itself: see :func:`mixed_index`."""
-        return None
 
     def summary(self) -> str:
         """One line with bounds and achieved values side by side."""
@@ -753,8 +753,7 @@ def _solve_with_retries(prob: _Problem, values: dict, opts: SynthesisOptions,
     tols = [opts.solver_tol] + [t for t in RETRY_TOLERANCES if t > opts.solver_tol]
     iters, t_solve, error = 0, 0.0, None
     for tol in tols:
-        o = dataclasses.replace(opts, solver_tol=tol,
-                                margin=None if opts.margin is None else opts.margin)
+        o = dataclasses.replace(opts, solver_tol=tol)
         values["eps"] = o.lmi_margin
         try:
             status, it, ts = prob.solve(values, o)
