@@ -782,7 +782,13 @@ def _run(P: Any, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions) -> 
     pl, it0, ts0 = _scaled_by_probe(pl, spec, base, opts)
     prob = _compiled(_Structure(conditioning=False, **base))
     values = _values(pl, spec, opts)
-    status, iters, t_solve, tol_used = _solve_with_retries(prob, values, opts, "optimisation")
+    try:
+        status, iters, t_solve, tol_used = _solve_with_retries(prob, values, opts,
+                                                               "optimisation")
+    except SolverError:
+        if spec.mu_max is not None:
+            _check_cap_feasible(P, nmeas, ncon, spec, opts)
+        raise
     iters, t_solve = iters + it0, t_solve + ts0
     sol = prob.values()
     optimum = float(prob.problem.value)
@@ -808,6 +814,26 @@ def _run(P: Any, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions) -> 
         raise SolverError("no candidate solution could be computed: " + "; ".join(attempts),
                           status="no_candidate")
     raise error
+
+
+def _check_cap_feasible(P, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions) -> None:
+    """After a failed capped solve: raise InfeasibleError if hinf_max is below the H-inf optimum.
+
+    Near an empty feasible set Clarabel stops with InsufficientProgress instead of an
+    infeasibility certificate; the H-inf optimum of the z_inf channel (same plant, no H2
+    channel) decides which it is. Returns quietly if the cap is feasible (the caller then
+    re-raises the solver failure).
+    """
+    rows = list(range(spec.nz_inf)) + list(range(P.noutputs - nmeas, P.noutputs))
+    try:
+        best = hinfsyn_lmi(P[rows, :], nmeas, ncon, **dataclasses.asdict(opts))
+    except SynthesisError:
+        return
+    cap = float(np.sqrt(spec.mu_max))
+    if cap < best.gamma1 * (1 - opts.verify_rtol):
+        raise InfeasibleError(f"hinf_max = {cap:.6g} is below the H-inf optimum of the z_inf "
+                              f"channel (achieved {best.gamma1:.6g})",
+                              status="hinf_max_below_optimum")
 
 
 RELAX_LADDER = (1e-2, 3e-2, 1e-1)   # conditioning relaxations tried after a failed verification

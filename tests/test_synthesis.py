@@ -272,7 +272,7 @@ def test_not_stabilizable_raised_before_solve(monkeypatch, reach_u, seen_y, word
 
 
 def test_hinf_max_below_optimum():
-    with pytest.raises((InfeasibleError, SolverError)) as info:
+    with pytest.raises(InfeasibleError) as info:
         h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, hinf_max=0.9 * SGC_HINF_OPT)
     assert isinstance(info.value.status, str) and info.value.status
     assert info.value.status in str(info.value)
