@@ -50,7 +50,6 @@ __all__ = ["Design", "SynthesisOptions", "hinfsyn_lmi", "h2syn_lmi", "h2hinfsyn_
            "NotStabilizableError", "VerificationError"]
 
 
-DEBUG_LOG: list | None = None   # set to a list to record every solve (benchmarks)
 MIN_WEIGHT = 1e-6   # smallest objective weight used for a level variable (see h2hinfsyn_lmi)
 
 # --------------------------------------------------------------------------------------------
@@ -438,7 +437,6 @@ class _Problem:
     # -- affine pieces of the change of variables ------------------------------------------
     def _blocks(self, tag: str | None):
         p, v, s = self.p, self.v, self.s
-        n = s.n
         A, B1, B2, C2, D21 = p["A"], p["B1"], p["B2"], p["C2"], p["D21"]
         X, Y, Kh, Lh, Mh = v["X"], v["Y"], v["Kh"], v["Lh"], v["Mh"]
         if s.nh_zero:
@@ -512,9 +510,6 @@ class _Problem:
         stats = self.problem.solver_stats
         iters = int(stats.num_iters or 0) if stats is not None else 0
         t_solve = float(stats.solve_time or 0.0) if stats is not None else 0.0
-        if DEBUG_LOG is not None:
-            DEBUG_LOG.append((self.s.conditioning, str(self.problem.status), iters, t_solve,
-                              opts.solver_tol))
         return str(self.problem.status), iters, t_solve
 
     def values(self) -> dict[str, np.ndarray]:
@@ -773,11 +768,11 @@ def _run(P: Any, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions) -> 
     pl = _prepare(P, nmeas, ncon, opts)
     n, nw, nu, nz, ny = pl.dims
     nh_zero, d2_zero = _nh_zero(pl, spec)
-    mu_max = spec.mu_max
     # [[He, Bb], [Bb', -alpha I]] < 0 is a principal block of the H-inf LMI when alpha >= 1
     h2_lmi = not (spec.nz_inf and spec.nz2 and spec.alpha >= 1.0)
     base = dict(n=n, nw=nw, nu=nu, ny=ny, nz_inf=spec.nz_inf, nz2=spec.nz2, nh_zero=nh_zero,
-                d2_zero=d2_zero, mu_cap=mu_max is not None, radius=opts.variable_radius is not None,
+                d2_zero=d2_zero, mu_cap=spec.mu_max is not None,
+                radius=opts.variable_radius is not None,
                 h2_lmi=h2_lmi)
     pl, it0, ts0 = _scaled_by_probe(pl, spec, base, opts)
     prob = _compiled(_Structure(conditioning=False, **base))
@@ -796,19 +791,17 @@ def _run(P: Any, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions) -> 
                                 solver_tol_used=tol_used, nh_fixed_zero=nh_zero)
     attempts: list[str] = []
     error: SynthesisError | None = None
-    for relax, sol_try, st_try in _candidates(prob, sol, status, base, values, optimum, opts,
-                                              tol_used, diag, attempts):
+    candidates = _candidates(sol, status, base, values, optimum, opts, tol_used, diag, attempts)
+    for relax, sol_try, st_try, it2, ts2 in candidates:
+        iters, t_solve = iters + it2, t_solve + ts2
         try:
             design = _finish(P, pl, spec, sol_try, st_try, opts, diag)
         except (VerificationError, SolverError) as exc:
             attempts.append(f"relax {relax:g}: {exc.status}")
             error = exc
             continue
-        stats = diag["_stats"]
-        info = {k: v for k, v in design.diagnostics.items() if k != "_stats"}
-        info["attempts"] = attempts
-        return dataclasses.replace(design, iterations=iters + stats[0],
-                                   solve_time=t_solve + stats[1], diagnostics=info,
+        design.diagnostics["attempts"] = attempts
+        return dataclasses.replace(design, iterations=iters, solve_time=t_solve,
                                    wall_time=time.perf_counter() - t_start)
     if error is None:
         raise SolverError("no candidate solution could be computed: " + "; ".join(attempts),
@@ -839,7 +832,7 @@ def _check_cap_feasible(P, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOp
 RELAX_LADDER = (1e-2, 3e-2, 1e-1)   # conditioning relaxations tried after a failed verification
 
 
-def _candidates(prob, sol, status, base, values, optimum, opts, tol_used, diag, attempts):
+def _candidates(sol, status, base, values, optimum, opts, tol_used, diag, attempts):
     """Points to reconstruct, best first.
 
     The conditioning stage (maximise t with [[Y, I], [I, X]] >= t I, X, Y <= rho I, objective
@@ -848,11 +841,10 @@ def _candidates(prob, sol, status, base, values, optimum, opts, tol_used, diag, 
     and the solver's relative tolerance then loses definiteness), then the optimum itself, then
     the larger relaxations of :data:`RELAX_LADDER` (adaptive relaxation).
 
-    Yields (relax, solution, status); solver statistics accumulate in ``diag["_stats"]``.
+    Yields (relax, solution, status, iterations, solve time) of each candidate.
     """
-    diag["_stats"] = [0, 0.0]
     if not opts.condition:
-        yield 0.0, sol, status
+        yield 0.0, sol, status, 0, 0.0
         return
     cond = _compiled(_Structure(conditioning=True, **base))
     ladder = [opts.relax] + [r for r in RELAX_LADDER if r > opts.relax]
@@ -867,14 +859,12 @@ def _candidates(prob, sol, status, base, values, optimum, opts, tol_used, diag, 
             except SynthesisError as exc:
                 attempts.append(f"conditioning at relax {relax:g}, rho {rho:g}: {exc.status}")
                 continue
-            diag["_stats"][0] += it2
-            diag["_stats"][1] += ts2
             diag.update(relax_used=relax, rho=float(rho),
                         conditioning_margin=float(cond.v["t"].value))
-            yield relax, cond.values(), st2
+            yield relax, cond.values(), st2, it2, ts2
         if k == 0:
             diag.update(relax_used=0.0, rho=None, conditioning_margin=None)
-            yield 0.0, sol, status
+            yield 0.0, sol, status, 0, 0.0
 
 
 def _finish(P, pl: _Plant, spec: _Spec, sol: dict, status: str, opts: SynthesisOptions,

@@ -4,6 +4,7 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 import pytest
+import slycot
 
 from paperlib import weights as wts
 from paperlib.plant import (INPUTS, LEDGER, Z_2, Z_INF, GeneralizedPlant, Reading,
@@ -223,7 +224,7 @@ def test_regularized_tip_and_base_and_bare_statespace():
 def test_regularized_plant_accepted_by_riccati_h2syn():
     # w = w_in only and the true error: D11 = 0 on the H2 rows, D21 = 0 before regularizing
     gp = generalized_plant(Reading(inputs=("w_in",), z_s_error="true"))
-    with pytest.raises(Exception):
+    with pytest.raises(slycot.exceptions.SlycotArithmeticError):   # D21 = 0: not regular
         ct.h2syn(gp.P_h2, 1, 1)
     r = regularized(gp)
     K = ct.h2syn(r.P_h2, 1, 1)

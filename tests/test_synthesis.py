@@ -14,15 +14,15 @@ import warnings
 import control as ct
 import numpy as np
 import pytest
+import slycot
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from paperlib import norms
 from paperlib import synthesis as syn
 from paperlib.plant import Reading, generalized_plant, regularized
-from paperlib.synthesis import (Design, InfeasibleError, NotStabilizableError, SolverError,
-                                SynthesisError, VerificationError, h2hinfsyn_lmi, h2syn_lmi,
-                                hinfsyn_lmi)
+from paperlib.synthesis import (Design, InfeasibleError, NotStabilizableError, SynthesisError,
+                                h2hinfsyn_lmi, h2syn_lmi, hinfsyn_lmi)
 
 RTOL_BOUND = 1e-3  # verify_rtol default: achieved may exceed the bound by 0.1 %
 
@@ -422,7 +422,7 @@ def rigid_body_plant(eps: float) -> ct.StateSpace:
 
 def test_rigid_body_riccati_fails_lmi_solves_and_shifted_riccati_converges():
     P0 = rigid_body_plant(0.0)
-    with pytest.raises(Exception):
+    with pytest.raises(slycot.exceptions.SlycotArithmeticError):   # jw-axis zero at s = 0
         ct.hinfsyn(P0, 1, 1)
     d = hinfsyn_lmi(P0, 1, 1)
     check_design(P0, d)
