@@ -285,6 +285,9 @@ def pareto_sweep(P: Any, nmeas: int, ncon: int, nz2: int, alpha1_values: Iterabl
                       "pareto", start_method)
 
 
+SHARED_PROBE = {"probe_lyapunov_scale": 1.0}   # default design option of the alpha search
+
+
 def alpha_sweep(P: Any, nmeas: int, ncon: int, nz2: int, alphas: Iterable[float],
                 weights: tuple[float, float] = (0.6, 0.4), processes: int = 2,
                 progress: bool = True, start_method: str | None = None,
@@ -293,9 +296,12 @@ def alpha_sweep(P: Any, nmeas: int, ncon: int, nz2: int, alphas: Iterable[float]
 
     Parameters as in :func:`pareto_sweep`; ``weights = (alpha1, alpha2)`` is fixed and
     ``alphas`` are the scales (> 0). Returns the points in the order of ``alphas``;
-    ``parameter`` is alpha.
+    ``parameter`` is alpha. Every point takes its scaling probe at alpha = 1
+    (``probe_lyapunov_scale``, see :class:`paperlib.synthesis.SynthesisOptions`; pass
+    ``probe_lyapunov_scale=None`` for a probe per point).
     """
     _reject(design_kwargs)
+    design_kwargs = {**SHARED_PROBE, **design_kwargs}
     a1, a2 = (float(w) for w in weights)
     tasks = []
     for alpha in alphas:
@@ -316,7 +322,9 @@ def refine_alpha(P: Any, nmeas: int, ncon: int, nz2: int, alpha0: float,
     Bounded Brent search (``scipy.optimize.minimize_scalar(method="bounded")``) of
     ``alpha1 gamma1_bound^2 + alpha2 gamma2_bound^2`` over ``alpha`` in ``bracket``, to an
     ``alpha`` tolerance ``tol``. A failed design counts as ``+inf``. ``alpha0`` (the best grid
-    value) is evaluated too, so the result is never worse than it.
+    value) is evaluated too, so the result is never worse than it. The designs share the
+    scaling probe at alpha = 1 as in :func:`alpha_sweep`, so ``alpha0`` reproduces its grid
+    point.
 
     Returns
     -------
@@ -326,6 +334,7 @@ def refine_alpha(P: Any, nmeas: int, ncon: int, nz2: int, alpha0: float,
     from scipy.optimize import minimize_scalar
 
     _reject(design_kwargs)
+    design_kwargs = {**SHARED_PROBE, **design_kwargs}
     lo, hi = (float(b) for b in bracket)
     if not (0 < lo < hi and math.isfinite(hi)):
         raise ValueError(f"bracket = {bracket!r}: expected 0 < low < high")

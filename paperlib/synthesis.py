@@ -20,7 +20,12 @@ strict LMI carries a margin tied to the solver tolerance; after the optimum a co
 stage relaxes the objective by ``relax`` and maximises the smallest eigenvalue of
 [[Y, I], [I, X]] with X, Y <= rho I (rho and relax increased adaptively when a candidate
 fails); the controller is reconstructed from a balanced factorization of I - XY with linear
-solves and mapped back to the original coordinates. Every returned controller is verified on
+solves and mapped back to the original coordinates. Wherever Kh enters one LMI only (H-inf
+alone, H2 alone, and the mixed problem with lyapunov_scale >= 1, where the H2 Lyapunov LMI is
+implied), it is eliminated by the projection lemma: that LMI splits into two of size
+n + nw + nz instead of one of 2n + nw + nz, and Kh is recovered in closed form afterwards
+(measured on the beam: 12-17 ms per interior-point iteration instead of 21-28 ms). Every
+returned controller is verified on
 the *original* plant (:func:`paperlib.norms.verify`): closed loop stable and achieved norms not
 above the LMI bounds.
 
@@ -76,9 +81,10 @@ class SynthesisOptions:
     condition_tol : float
         Solver tolerance of the conditioning stage (it only needs a well-centred feasible
         point; at 1e-8 it crept for 140-200 iterations on the beam, at 1e-6 it took ~25).
-    rho_values : tuple of float
-        Conditioning stage bounds ``X, Y <= rho I`` (in the scaled coordinates, where the
-        data and the levels are O(1)), tried smallest first.
+    rho_factors : tuple of float
+        Conditioning stage bounds ``X, Y <= rho I`` with rho = factor times the largest
+        eigenvalue of X and Y at the optimum (so the optimum itself satisfies the first bound),
+        tried smallest first.
     minreal, balance, io_scale : bool
         Plant preprocessing: minimal realization, diagonal (Osborne) state balancing,
         input/output scaling of u and y. Balancing is off by default: on the beam plant built
@@ -94,11 +100,19 @@ class SynthesisOptions:
     max_iter : int
         Clarabel iteration limit.
     static_regularization : float
-        Clarabel's ``static_regularization_constant`` (its default is 1e-8). With the default,
-        Clarabel's KKT factorisation failed at the first iteration ("NumericalError") on the
-        beam's scaled-Lyapunov problems (alpha < 1, two LMIs sharing the Lyapunov block);
-        1e-6 solved them in about 35 iterations. It regularises the linear algebra only,
-        not the problem.
+        Clarabel's ``static_regularization_constant`` (Clarabel's default, 1e-8). A failed
+        solve is retried with 1e-6 (:data:`RETRY_REGULARIZATION`). Measured on the beam's
+        mixed problem: with 1e-6 throughout, the dual residual stalled near 1e-8 and the
+        objective crept down for 70-100 iterations, stopping 4-19 % above the optimum that
+        1e-8 reaches in about 30 iterations.
+    probe_lyapunov_scale : float or None
+        Mixed problems only: take the scaling probe (z scaling and Lyapunov balancing) at this
+        Lyapunov scale instead of the design's own ``lyapunov_scale``. A sweep over the scale
+        then pays one probe per process instead of one per point (probes are cached per
+        plant and problem), deterministically. Measured on the beam, weights (0.6, 0.4),
+        12 scales in [0.1, 10], ``condition=False``: 12.3 s instead of 21.8 s; the optimum
+        changed by -0.1 % to +1.7 % (largest at alpha = 0.3; an own probe is not better
+        everywhere: at alpha = 0.1 it gave a 0.1 % higher optimum). None = own probe.
     verify_rtol : float
         Allowed relative excess of an achieved norm over its LMI bound (0.001 = 0.1 %).
     accept_inaccurate : bool
@@ -112,14 +126,15 @@ class SynthesisOptions:
     relax: float = 2e-3
     condition: bool = True
     condition_tol: float = 1e-6
-    rho_values: tuple[float, ...] = (1e3, 1e5, 1e7)
+    rho_factors: tuple[float, ...] = (2.0, 1e2, 1e4)
     minreal: bool = True
     balance: bool = False
     io_scale: bool = True
     time_scale: float | None = None
     variable_radius: float | None = None
     max_iter: int = 200
-    static_regularization: float = 1e-6
+    static_regularization: float = 1e-8
+    probe_lyapunov_scale: float | None = None
     verify_rtol: float = 1e-3
     accept_inaccurate: bool = False
 
@@ -130,15 +145,17 @@ class SynthesisOptions:
         if self.margin is not None:
             _check_positive("margin", self.margin, allow_zero=True)
         _check_positive("relax", self.relax, allow_zero=True, upper=1.0)
-        if not self.rho_values or any(not np.isfinite(r) or r <= 0 for r in self.rho_values):
-            raise ValueError(f"rho_values = {self.rho_values!r} is out of range: allowed a "
-                             "non-empty tuple of finite values > 0")
+        if not self.rho_factors or any(not np.isfinite(r) or r < 1 for r in self.rho_factors):
+            raise ValueError(f"rho_factors = {self.rho_factors!r} is out of range: allowed a "
+                             "non-empty tuple of finite values >= 1")
         _check_positive("static_regularization", self.static_regularization, upper=1e-2)
         _check_positive("verify_rtol", self.verify_rtol, allow_zero=True)
         if self.time_scale is not None:
             _check_positive("time_scale", self.time_scale)
         if self.variable_radius is not None:
             _check_positive("variable_radius", self.variable_radius)
+        if self.probe_lyapunov_scale is not None:
+            _check_positive("probe_lyapunov_scale", self.probe_lyapunov_scale)
         if not isinstance(self.max_iter, (int, np.integer)) or self.max_iter < 1:
             raise ValueError(f"max_iter = {self.max_iter!r} is out of range: allowed integer >= 1")
 
@@ -384,6 +401,11 @@ class _Structure:
     radius: bool         # bounded decision vector
     h2_lmi: bool = True  # False when implied by the H-inf LMI (alpha >= 1, same w)
 
+    @property
+    def eliminate_kh(self) -> bool:
+        """Kh eliminated (projection lemma): it then enters one LMI only, and no radius bound."""
+        return not self.radius and not (self.nz_inf and self.nz2 and self.h2_lmi)
+
 
 class _Problem:
     """cvxpy problem of one synthesis structure; see the module docstring for the LMIs."""
@@ -408,7 +430,9 @@ class _Problem:
         if s.radius:
             self.p["radius"] = par(pos=True)
         self.v = {"X": cp.Variable((n, n), symmetric=True), "Y": cp.Variable((n, n), symmetric=True),
-                  "Kh": cp.Variable((n, n)), "Lh": cp.Variable((n, ny)), "Mh": cp.Variable((nu, n))}
+                  "Lh": cp.Variable((n, ny)), "Mh": cp.Variable((nu, n))}
+        if not s.eliminate_kh:
+            self.v["Kh"] = cp.Variable((n, n))
         # a level variable exists only with its channel: an unconstrained, zero-cost
         # variable drifts to infinity along the central path and ruins the solve
         if s.nz_inf:
@@ -435,26 +459,52 @@ class _Problem:
         self.problem = cp.Problem(goal, cons)
 
     # -- affine pieces of the change of variables ------------------------------------------
-    def _blocks(self, tag: str | None):
+    def _rows(self) -> dict[str, Any]:
+        """Row blocks of Ab + Ab^T + 2 h Xb and Bb: the Y rows (1) and the X rows (2).
+
+        ``He21`` (the only place Kh enters) is None when Kh is eliminated.
+        """
         p, v, s = self.p, self.v, self.s
-        A, B1, B2, C2, D21 = p["A"], p["B1"], p["B2"], p["C2"], p["D21"]
-        X, Y, Kh, Lh, Mh = v["X"], v["Y"], v["Kh"], v["Lh"], v["Mh"]
-        if s.nh_zero:
-            B2NC, B2ND = 0, 0
-        else:
-            B2NC, B2ND = B2 @ v["NhC2"], B2 @ v["NhD21"]
-        Ab = cp.bmat([[A @ Y + B2 @ Mh, A + B2NC], [Kh, X @ A + Lh @ C2]])
-        Bb = cp.vstack([B1 + B2ND, X @ B1 + Lh @ D21])
-        if tag is None:
-            return Ab, Bb
+        A, B1, B2, C2, D21, h = p["A"], p["B1"], p["B2"], p["C2"], p["D21"], p["h"]
+        X, Y, Lh, Mh = v["X"], v["Y"], v["Lh"], v["Mh"]
+        B2NC, B2ND = (0, 0) if s.nh_zero else (B2 @ v["NhC2"], B2 @ v["NhD21"])
+        AY, XA = A @ Y + B2 @ Mh, X @ A + Lh @ C2
+        # He21 = Kh + kh_offset; with Kh eliminated, values() recovers Kh from the LMI blocks
+        self.kh_offset = (A + B2NC).T + 2 * h * np.eye(s.n)
+        he21 = None if s.eliminate_kh else v["Kh"] + self.kh_offset
+        return dict(He11=AY + AY.T + 2 * h * Y, He22=XA + XA.T + 2 * h * X, He21=he21,
+                    Bb1=B1 + B2ND, Bb2=X @ B1 + Lh @ D21)
+
+    def _channel(self, tag: str):
+        """(Cb1, Cb2, Db) of one z channel: Cb = [Cb1, Cb2] = [C1 Y + D12 Mh, C1 + D12 Nh C2]."""
+        p, v, s = self.p, self.v, self.s
         C1, D11, D12 = p[f"C1_{tag}"], p[f"D11_{tag}"], p[f"D12_{tag}"]
+        Cb1 = C1 @ v["Y"] + D12 @ v["Mh"]
         if s.nh_zero:
-            Cb = cp.hstack([C1 @ Y + D12 @ Mh, C1])
-            Db = D11
+            return Cb1, C1, D11
+        return Cb1, C1 + D12 @ v["NhC2"], D11 + D12 @ v["NhD21"]
+
+    def _lyapunov_lmis(self, r: dict, G1, G2, W) -> list:
+        """[[He, G], [G^T, W]] < 0 with G = [G1; G2] (rows of Y, X), or its Kh-free form.
+
+        With Kh eliminated (projection lemma: Kh is a free block of He21), the LMI holds for
+        some Kh iff [[He11, G1], [G1^T, W]] < 0 and [[He22, G2], [G2^T, W]] < 0, and then
+        He21 = G2 W^-1 G1^T is one such Kh (:meth:`values`).
+        """
+        eps = self.p["eps"]
+        if r["He21"] is None:
+            self.kh_blocks = (G1, G2, W)
+            blocks = [cp.bmat([[r["He11"], G1], [G1.T, W]]), cp.bmat([[r["He22"], G2], [G2.T, W]])]
         else:
-            Cb = cp.hstack([C1 @ Y + D12 @ Mh, C1 + D12 @ v["NhC2"]])
-            Db = D11 + D12 @ v["NhD21"]
-        return Ab, Bb, Cb, Db
+            He = cp.bmat([[r["He11"], r["He21"].T], [r["He21"], r["He22"]]])
+            blocks = [cp.bmat([[He, cp.vstack([G1, G2])], [cp.hstack([G1.T, G2.T]), W]])]
+        return [_sym(F) << -eps * np.eye(F.shape[0]) for F in blocks]
+
+    def _inf_blocks(self, r: dict):
+        """(G1, G2, W) of the H-inf LMI [[He, Bb, Cb^T], [Bb^T, -I, Db^T], [Cb, Db, -mu I]]."""
+        Cb1, Cb2, Db = self._channel("inf")
+        W = cp.bmat([[-np.eye(self.s.nw), Db.T], [Db, -self.v["mu"] * np.eye(self.s.nz_inf)]])
+        return cp.hstack([r["Bb1"], Cb1.T]), cp.hstack([r["Bb2"], Cb2.T]), W
 
     def _constraints(self) -> list:
         p, v, s = self.p, self.v, self.s
@@ -463,25 +513,20 @@ class _Problem:
         I_n = np.eye(n)
         X, Y = v["X"], v["Y"]
         Xb = cp.bmat([[Y, I_n], [I_n, X]])
-        cons = [] if s.nz2 else [Xb >> eps * np.eye(2 * n)]   # else implied by G2 below
+        # Xb > 0 is implied by the H2 LMI below when there is one (Xb is its leading block)
+        cons = [] if s.nz2 else [Xb >> eps * np.eye(2 * n)]
         if not s.nh_zero:
             cons += [v["NhC2"] == v["Nh"] @ p["C2"], v["NhD21"] == v["Nh"] @ p["D21"]]
-        Ab, Bb = self._blocks(None)
-        He = Ab + Ab.T + 2 * p["h"] * Xb      # closed-loop poles in Re(s) < -h
+        r = self._rows()                       # closed-loop poles in Re(s) < -h
         if s.nz_inf:
-            _, _, Cb, Db = self._blocks("inf")
-            nz = s.nz_inf
-            F = cp.bmat([[He, Bb, Cb.T], [Bb.T, -np.eye(nw), Db.T],
-                         [Cb, Db, -v["mu"] * np.eye(nz)]])
-            cons.append(_sym(F) << -eps * np.eye(2 * n + nw + nz))
+            cons += self._lyapunov_lmis(r, *self._inf_blocks(r))
         if s.nz2:
-            _, _, Cb2, Db2 = self._blocks("2")
-            G2 = cp.bmat([[Xb, Cb2.T], [Cb2, v["Qt"]]])
+            Cb1, Cb2, Db2 = self._channel("2")
+            G2 = cp.bmat([[Xb, cp.vstack([Cb1.T, Cb2.T])], [cp.hstack([Cb1, Cb2]), v["Qt"]]])
             cons += [_sym(G2) >> eps * np.eye(2 * n + s.nz2),
                      p["alpha"] * cp.trace(v["Qt"]) <= v["nu"]]
             if s.h2_lmi:
-                F2 = cp.bmat([[He, Bb], [Bb.T, -p["alpha"] * np.eye(nw)]])
-                cons.append(_sym(F2) << -eps * np.eye(2 * n + nw))
+                cons += self._lyapunov_lmis(r, r["Bb1"], r["Bb2"], -p["alpha"] * np.eye(nw))
             if s.d2_zero:
                 cons.append(Db2 == 0)
         if s.mu_cap:
@@ -514,9 +559,23 @@ class _Problem:
 
     def values(self) -> dict[str, np.ndarray]:
         out = {k: np.asarray(x.value, dtype=float) for k, x in self.v.items() if x.value is not None}
+        if self.s.eliminate_kh and "X" in out:
+            out["Kh"] = self._central_kh()
         if self.s.nh_zero:
             out["Nh"] = np.zeros((self.s.nu, self.s.ny))
         return out
+
+
+    def _central_kh(self) -> np.ndarray:
+        """Kh of the eliminated LMI, from He21 = G2 W^-1 G1^T (the paper's K in eq. 35-39).
+
+        With this He21 the Schur complement of W in [[He, G], [G^T, W]] is block diagonal,
+        diag(He11 - G1 W^-1 G1^T, He22 - G2 W^-1 G2^T), negative definite exactly when the two
+        eliminated LMIs hold; so the full LMI holds with this Kh.
+        """
+        G1, G2, W = (np.asarray(e.value, dtype=float) for e in self.kh_blocks)
+        W = (W + W.T) / 2
+        return G2 @ np.linalg.solve(W, G1.T) - np.asarray(self.kh_offset.value, dtype=float)
 
 
 def _sym(F):
@@ -679,6 +738,7 @@ def _lyapunov_transform(sol: dict[str, np.ndarray]) -> np.ndarray | None:
 
 
 RETRY_TOLERANCES = (1e-6, 1e-5)   # looser Clarabel tolerances tried after a failed solve
+RETRY_REGULARIZATION = (1e-6,)    # larger static regularization tried after a failed solve
 PROBE_TOL = 1e-5                  # tolerance of the scaling probe (only X, Y, levels are used)
 _PROBE_CACHE: dict[bytes, tuple[float, np.ndarray | None]] = {}
 
@@ -740,15 +800,18 @@ def _solve_with_retries(prob: _Problem, values: dict, opts: SynthesisOptions,
                         stage: str) -> tuple[str, int, float, float]:
     """Solve at ``opts.solver_tol``; on a failed or inaccurate solve retry at looser tolerances.
 
-    Near the feasibility edge Clarabel may stop with InsufficientProgress. A looser tolerance
-    (with the LMI margin scaled along) often converges; the design is verified independently
-    either way, so a looser solve can cost optimality but not correctness. The last error
-    is raised when every tolerance fails.
+    Near the feasibility edge Clarabel may stop with InsufficientProgress. A larger static
+    regularization (:data:`RETRY_REGULARIZATION`) or a looser tolerance (with the LMI margin
+    scaled along) often converges; the design is verified independently either way, so a
+    looser solve can cost optimality but not correctness. The last error is raised when
+    every setting fails.
     """
     tols = [opts.solver_tol] + [t for t in RETRY_TOLERANCES if t > opts.solver_tol]
+    regs = [opts.static_regularization] + [r for r in RETRY_REGULARIZATION
+                                           if r > opts.static_regularization]
     iters, t_solve, error = 0, 0.0, None
-    for tol in tols:
-        o = dataclasses.replace(opts, solver_tol=tol)
+    for tol, reg in ((t, r) for t in tols for r in regs):
+        o = dataclasses.replace(opts, solver_tol=tol, static_regularization=reg)
         values["eps"] = o.lmi_margin
         try:
             status, it, ts = prob.solve(values, o)
@@ -762,19 +825,28 @@ def _solve_with_retries(prob: _Problem, values: dict, opts: SynthesisOptions,
     raise error
 
 
+def _base_structure(pl: _Plant, spec: _Spec, opts: SynthesisOptions, nh_zero: bool,
+                    d2_zero: bool) -> dict[str, Any]:
+    """Fields of :class:`_Structure` shared by the probe, optimisation and conditioning."""
+    n, nw, nu, _, ny = pl.dims
+    # [[He, Bb], [Bb', -alpha I]] < 0 is a principal block of the H-inf LMI when alpha >= 1
+    h2_lmi = not (spec.nz_inf and spec.nz2 and spec.alpha >= 1.0)
+    return dict(n=n, nw=nw, nu=nu, ny=ny, nz_inf=spec.nz_inf, nz2=spec.nz2, nh_zero=nh_zero,
+                d2_zero=d2_zero, mu_cap=spec.mu_max is not None,
+                radius=opts.variable_radius is not None, h2_lmi=h2_lmi)
+
+
 def _run(P: Any, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions) -> Design:
     t_start = time.perf_counter()
     P = _as_statespace(P)
     pl = _prepare(P, nmeas, ncon, opts)
-    n, nw, nu, nz, ny = pl.dims
     nh_zero, d2_zero = _nh_zero(pl, spec)
-    # [[He, Bb], [Bb', -alpha I]] < 0 is a principal block of the H-inf LMI when alpha >= 1
-    h2_lmi = not (spec.nz_inf and spec.nz2 and spec.alpha >= 1.0)
-    base = dict(n=n, nw=nw, nu=nu, ny=ny, nz_inf=spec.nz_inf, nz2=spec.nz2, nh_zero=nh_zero,
-                d2_zero=d2_zero, mu_cap=spec.mu_max is not None,
-                radius=opts.variable_radius is not None,
-                h2_lmi=h2_lmi)
-    pl, it0, ts0 = _scaled_by_probe(pl, spec, base, opts)
+    base = _base_structure(pl, spec, opts, nh_zero, d2_zero)
+    pspec = spec
+    if opts.probe_lyapunov_scale is not None and spec.nz_inf and spec.nz2:
+        pspec = dataclasses.replace(spec, alpha=float(opts.probe_lyapunov_scale))
+    pl, it0, ts0 = _scaled_by_probe(pl, pspec, _base_structure(pl, pspec, opts, nh_zero, d2_zero),
+                                    opts)
     prob = _compiled(_Structure(conditioning=False, **base))
     values = _values(pl, spec, opts)
     try:
@@ -794,6 +866,8 @@ def _run(P: Any, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions) -> 
     candidates = _candidates(sol, status, base, values, optimum, opts, tol_used, diag, attempts)
     for relax, sol_try, st_try, it2, ts2 in candidates:
         iters, t_solve = iters + it2, t_solve + ts2
+        if sol_try is None:
+            continue
         try:
             design = _finish(P, pl, spec, sol_try, st_try, opts, diag)
         except (VerificationError, SolverError) as exc:
@@ -836,20 +910,24 @@ def _candidates(sol, status, base, values, optimum, opts, tol_used, diag, attemp
     """Points to reconstruct, best first.
 
     The conditioning stage (maximise t with [[Y, I], [I, X]] >= t I, X, Y <= rho I, objective
-    <= (1 + relax) * optimum) is tried for relax = ``opts.relax`` with each bound rho of
-    ``opts.rho_values`` (scaled coordinates, smallest first: a loose bound lets X, Y grow to rho
-    and the solver's relative tolerance then loses definiteness), then the optimum itself, then
-    the larger relaxations of :data:`RELAX_LADDER` (adaptive relaxation).
+    <= (1 + relax) * optimum) is tried for relax = ``opts.relax`` with rho = each factor of
+    ``opts.rho_factors`` times the largest eigenvalue of X and Y at the optimum (smallest
+    first: a loose bound lets X, Y grow to rho and the solver's relative tolerance then loses
+    definiteness), then the optimum itself, then the larger relaxations of
+    :data:`RELAX_LADDER` (adaptive relaxation).
 
-    Yields (relax, solution, status, iterations, solve time) of each candidate.
+    Yields (relax, solution, status, iterations, solve time) of each candidate; the solution
+    is None for a conditioning solve that gave no usable point (its cost still counts).
     """
     if not opts.condition:
         yield 0.0, sol, status, 0, 0.0
         return
     cond = _compiled(_Structure(conditioning=True, **base))
     ladder = [opts.relax] + [r for r in RELAX_LADDER if r > opts.relax]
+    scale = max(float(np.linalg.eigvalsh((sol[k] + sol[k].T) / 2)[-1]) for k in ("X", "Y"))
     for k, relax in enumerate(ladder):
-        for rho in opts.rho_values:
+        for factor in opts.rho_factors:
+            rho = factor * max(scale, 1.0)
             values.update(obj_max=optimum * (1.0 + relax) + opts.lmi_margin, rho=rho)
             try:
                 st2, it2, ts2, _ = _solve_with_retries(
@@ -857,10 +935,15 @@ def _candidates(sol, status, base, values, optimum, opts, tol_used, diag, attemp
                                                                            opts.condition_tol)),
                     "conditioning")
             except SynthesisError as exc:
-                attempts.append(f"conditioning at relax {relax:g}, rho {rho:g}: {exc.status}")
+                attempts.append(f"conditioning at relax {relax:g}, rho {rho:.3g}: {exc.status}")
                 continue
-            diag.update(relax_used=relax, rho=float(rho),
-                        conditioning_margin=float(cond.v["t"].value))
+            margin = float(cond.v["t"].value)
+            if not margin > 0:    # no point with [[Y, I], [I, X]] > 0 inside X, Y <= rho I
+                attempts.append(f"conditioning at relax {relax:g}, rho {rho:.3g}: margin "
+                                f"{margin:.3g} <= 0")
+                yield relax, None, st2, it2, ts2
+                continue
+            diag.update(relax_used=relax, rho=float(rho), conditioning_margin=margin)
             yield relax, cond.values(), st2, it2, ts2
         if k == 0:
             diag.update(relax_used=0.0, rho=None, conditioning_margin=None)

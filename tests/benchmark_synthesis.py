@@ -4,7 +4,10 @@ Run: .venv/bin/python tests/benchmark_synthesis.py
 Prints median solve_time / wall_time over 5 runs of hinfsyn_lmi, h2syn_lmi
 (h2_strictly_proper=True) and h2hinfsyn_lmi((0.6, 0.4)), then a lyapunov_scale sweep over
 np.arange(1, 101) / 10 with condition=False, serially and with a 2-process Pool (each worker
-re-uses its own compiled cvxpy problem through the engine's per-process cache).
+re-uses its own compiled cvxpy problem through the engine's per-process cache). The
+engine's probe cache is cleared before every timed design and before each sweep, so every
+timed design pays its scaling probe; sweep points take theirs at alpha = 1, as
+``paperlib.sweeps.alpha_sweep`` does (one probe per process; ``--own-probe``: one per point).
 """
 from __future__ import annotations
 
@@ -19,9 +22,13 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from paperlib.plant import Reading, generalized_plant  # noqa: E402
+from paperlib import synthesis  # noqa: E402
 from paperlib.synthesis import SynthesisError, h2hinfsyn_lmi, h2syn_lmi, hinfsyn_lmi  # noqa: E402
 
 RUNS = 5
+# as paperlib.sweeps.alpha_sweep: every point takes its scaling probe at alpha = 1
+# (`--own-probe` on the command line: a probe per point)
+PROBE_SCALE = None if "--own-probe" in sys.argv else 1.0
 ALPHAS = np.arange(1, 101) / 10
 _GP = None
 
@@ -39,7 +46,8 @@ def _sweep_point(alpha: float):
     t0 = time.perf_counter()
     try:
         d = h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, nz2=gp.nz2, weights=(0.6, 0.4),
-                          lyapunov_scale=float(alpha), h2_strictly_proper=True, condition=False)
+                          lyapunov_scale=float(alpha), h2_strictly_proper=True, condition=False,
+                          probe_lyapunov_scale=PROBE_SCALE)
         return float(alpha), d.solve_time, d.wall_time, None
     except SynthesisError as exc:
         return float(alpha), float("nan"), time.perf_counter() - t0, type(exc).__name__
@@ -73,17 +81,20 @@ def main() -> None:
     for name, call in calls.items():
         st, wt = [], []
         for _ in range(RUNS):
+            synthesis._PROBE_CACHE.clear()   # every run pays its scaling probe
             d = call()
             st.append(d.solve_time)
             wt.append(d.wall_time)
         print(f"{name:28s} median solve_time {np.median(st):.3f} s, median wall_time "
               f"{np.median(wt):.3f} s ({RUNS} runs; first wall {wt[0]:.3f} s); {d.summary()}")
 
+    synthesis._PROBE_CACHE.clear()
     t0 = time.perf_counter()
     serial = [_sweep_point(a) for a in ALPHAS]
     _report_sweep("serial", serial, time.perf_counter() - t0)
 
     ctx = mp.get_context("fork")
+    synthesis._PROBE_CACHE.clear()   # the forked workers must not inherit the serial probes
     t0 = time.perf_counter()
     with ctx.Pool(2) as pool:
         par = pool.map(_sweep_point, ALPHAS, chunksize=10)

@@ -58,7 +58,8 @@ def test_point_matches_direct_design():
     P = small_plant()
     (p,) = sweeps.alpha_sweep(P, 1, 1, 1, [0.7], weights=(0.6, 0.4), processes=1,
                               progress=False, **KW)
-    d = h2hinfsyn_lmi(P, 1, 1, 1, weights=(0.6, 0.4), lyapunov_scale=0.7, **KW)
+    d = h2hinfsyn_lmi(P, 1, 1, 1, weights=(0.6, 0.4), lyapunov_scale=0.7,
+                      probe_lyapunov_scale=1.0, **KW)   # the sweep's shared probe
     assert p.parameter == 0.7 and p.lyapunov_scale == 0.7
     assert p.gamma1_bound == d.gamma1_bound and p.gamma2_bound == d.gamma2_bound
 

@@ -132,6 +132,30 @@ def test_sgc_mixed(weights):
         assert a <= b * (1 + RTOL_BOUND)
 
 
+@pytest.mark.parametrize("call, opt", [
+    (lambda **kw: hinfsyn_lmi(SGC_HINF, 1, 1, **kw), lambda d: d.gamma1),
+    (lambda **kw: h2syn_lmi(SGC_H2, 1, 1, **kw), lambda d: d.gamma2),
+])
+def test_kh_elimination_matches_full_lmi(call, opt):
+    """Kh eliminated (default) and Kh kept as a variable (forced by a variable radius) give the
+    same optimum: the projection lemma is exact and the closed-form Kh satisfies the LMI."""
+    eliminated, full = call(), call(variable_radius=1e9)
+    assert syn._Structure(n=4, nw=1, nu=1, ny=1, nz_inf=2, nz2=0, nh_zero=False,
+                          d2_zero=False, mu_cap=False, conditioning=False,
+                          radius=False).eliminate_kh
+    assert opt(eliminated) == pytest.approx(opt(full), rel=2e-3)
+    assert opt(eliminated) == pytest.approx(
+        SGC_HINF_OPT if opt(eliminated) > 9 else SGC_H2_OPT, rel=5e-3)
+
+
+def test_kh_kept_when_two_lmis_share_it():
+    """Mixed with lyapunov_scale < 1: the H-inf and the H2 Lyapunov LMIs both contain Kh."""
+    s = dict(n=4, nw=1, nu=1, ny=1, nz_inf=2, nz2=3, nh_zero=False, d2_zero=False,
+             mu_cap=False, conditioning=False, radius=False)
+    assert not syn._Structure(h2_lmi=True, **s).eliminate_kh
+    assert syn._Structure(h2_lmi=False, **s).eliminate_kh
+
+
 def test_sgc_mixed_hinf_cap():
     d = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, hinf_max=12.0)
     check_design(SGC_MIXED, d, nz_inf=2, nz2=3)
@@ -217,6 +241,9 @@ def test_random_hinf_fraction_returned():
     (lambda: h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, hinf_max=-1.0), "hinf_max"),
     (lambda: hinfsyn_lmi(SGC_HINF, 1, 1, solver_tol=-1.0), "solver_tol"),
     (lambda: hinfsyn_lmi(SGC_HINF, 1, 1, max_iter=0), "max_iter"),
+    (lambda: hinfsyn_lmi(SGC_HINF, 1, 1, rho_factors=(0.5,)), "rho_factors"),
+    (lambda: h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, probe_lyapunov_scale=0.0),
+     "probe_lyapunov_scale"),
 ])
 def test_value_errors_name_argument(call, name):
     with pytest.raises(ValueError, match=name):
@@ -333,6 +360,18 @@ def test_beam_mixed_limit_h2(gp, beam_h2):
     assert d.gamma2_bound >= beam_h2.gamma2_bound * (1 - 1e-2)
 
 
+def test_beam_shared_probe(gp):
+    """A scaling probe taken at alpha = 1 (as the alpha search does) still gives a verified,
+    near-optimal design at alpha = 0.5."""
+    kw = dict(nz2=gp.nz2, weights=(0.6, 0.4), lyapunov_scale=0.5, h2_strictly_proper=True)
+    own = h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, **kw)
+    shared = h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, probe_lyapunov_scale=1.0, **kw)
+    for d in (own, shared):
+        check_design(gp.P, d, nz_inf=gp.nz_inf, nz2=gp.nz2, h2_strictly_proper=True)
+    index = [syn.mixed_index(0.6, 0.4, d.gamma1_bound, d.gamma2_bound) for d in (own, shared)]
+    assert index[1] == pytest.approx(index[0], rel=3e-2)
+
+
 def test_beam_deterministic(gp, beam_hinf):
     d = hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon)
     for name in "ABCD":
@@ -354,14 +393,17 @@ def test_beam_regularized_vs_riccati(gp):
     P = rp.P_hinf
     d = hinfsyn_lmi(P, rp.nmeas, rp.ncon)
     check_design(P, d)
-    K, *_ = ct.hinfsyn(P, rp.nmeas, rp.ncon)
+    K, _, gamma_riccati, _ = ct.hinfsyn(P, rp.nmeas, rp.ncon)
     cl = P.lft(K)
     assert norms.is_stable(cl)
     ref = norms.hinf_norm(cl)
-    # issue target: within 1 %. Measured: LMI achieved 0.11977 (bound 0.12001); ct.hinfsyn
-    # returns gamma 0.11468 but its own closed loop has H-inf norm 0.22476, so its gamma is
-    # not achieved and cannot serve as a reference. The LMI design is far better.
+    # issue target: within 1 % of the Riccati optimum. Measured: LMI achieved 0.115556 (bound
+    # 0.115601), 0.76 % above the gamma 0.11468 that ct.hinfsyn returns; but ct.hinfsyn's own
+    # closed loop has H-inf norm 0.22476, and slycot.sb10ad (job=4) finds no admissible
+    # controller for any gamma <= 10 on this plant (D12 = 1e-3, also after scaling u), so no
+    # trustworthy Riccati optimum exists to compare with. The LMI design is far better.
     assert d.gamma1 <= ref * 1.05
+    assert d.gamma1 <= 1.01 * gamma_riccati   # within 1 % of the gamma Riccati claims
     assert d.gamma1 <= d.gamma1_bound * (1 + RTOL_BOUND)
 
 
