@@ -549,7 +549,10 @@ class _Problem:
                         tol_feas=opts.solver_tol, max_iter=int(opts.max_iter), max_threads=1,
                         static_regularization_constant=opts.static_regularization)
         try:
-            self.problem.solve(solver=cp.CLARABEL, **settings)
+            # warm_start=False: cvxpy's default re-uses the previous Clarabel solver object
+            # (``update``) when the problem has no chordal decomposition, and the result then
+            # depended on which problem was solved before (measured on random plants)
+            self.problem.solve(solver=cp.CLARABEL, warm_start=False, **settings)
         except cp.error.SolverError as exc:
             raise SolverError(f"Clarabel failed: {exc}", status="solver_error") from exc
         stats = self.problem.solver_stats

@@ -388,6 +388,26 @@ def test_sgc_deterministic():
             assert np.array_equal(getattr(d1.K, name), getattr(d2.K, name)), name
 
 
+def _outcome(call):
+    syn._PROBE_CACHE.clear()
+    try:
+        d = call()
+    except SynthesisError as exc:
+        return type(exc).__name__, exc.status
+    return tuple(np.asarray(getattr(d.K, k)).tobytes() for k in "ABCD")
+
+
+def test_result_independent_of_previous_solves():
+    """cvxpy's default warm start re-used the previous Clarabel solver object on problems
+    without chordal decomposition: random seed 18 failed verification when solved first and
+    returned a design after seed 14 had been solved. Now the history does not matter."""
+    syn._compiled.cache_clear()            # fresh cvxpy problems: no solver to re-use
+    first = _outcome(lambda: h2syn_lmi(random_plant(18, 3), 1, 1))
+    syn._compiled.cache_clear()
+    _outcome(lambda: h2syn_lmi(random_plant(14, 3), 1, 1, static_regularization=1e-6))
+    assert _outcome(lambda: h2syn_lmi(random_plant(18, 3), 1, 1)) == first
+
+
 def test_beam_regularized_vs_riccati(gp):
     rp = regularized(gp, 1e-4, 1e-3)
     P = rp.P_hinf
