@@ -493,6 +493,6 @@ def test_rigid_body_riccati_fails_lmi_solves_and_shifted_riccati_converges():
     gammas = [ct.hinfsyn(rigid_body_plant(eps), 1, 1)[2] for eps in (1e-1, 1e-2, 1e-3)]
     assert abs(gammas[2] - gammas[1]) < abs(gammas[1] - gammas[0])      # converging
     limit = gammas[-1]
-    # the infimum is not attained at eps = 0 (closed-loop pole -> 0); measured 0.55 % above
+    # the infimum is not attained at eps = 0 (closed-loop pole -> 0); measured 0.26 % above
     assert d.gamma1 == pytest.approx(limit, rel=1e-2)
     assert d.gamma1_bound >= limit * (1 - 1e-3)    # no certificate below the infimum
