@@ -408,23 +408,52 @@ def test_result_independent_of_previous_solves():
     assert _outcome(lambda: h2syn_lmi(random_plant(18, 3), 1, 1)) == first
 
 
-def test_beam_regularized_vs_riccati(gp):
-    rp = regularized(gp, 1e-4, 1e-3)
-    P = rp.P_hinf
-    d = hinfsyn_lmi(P, rp.nmeas, rp.ncon)
+RICCATI_SHIFTS = (1e-1, 1e-2, 1e-4)
+
+
+@pytest.fixture(scope="module")
+def regularized_designs(gp):
+    """shift -> (regularized plant, LMI design, Riccati gamma, norm of Riccati's own loop)."""
+    out = {}
+    for shift in RICCATI_SHIFTS:
+        rp = regularized(gp, shift, 1e-3)
+        P = rp.P_hinf
+        d = hinfsyn_lmi(P, rp.nmeas, rp.ncon)
+        K, _, gamma_riccati, _ = ct.hinfsyn(P, rp.nmeas, rp.ncon)
+        cl = P.lft(K)
+        own = norms.hinf_norm(cl) if norms.is_stable(cl) else np.inf
+        out[shift] = (P, d, float(gamma_riccati), own)
+    return out
+
+
+@pytest.mark.parametrize("shift", RICCATI_SHIFTS)
+def test_beam_regularized_vs_riccati(gp, regularized_designs, shift):
+    """Beam plant made regular (beam states shifted by -shift, sensor noise 1e-3): the LMI's
+    achieved H-inf norm within 1 % of the Riccati optimum, and its controller stabilises the
+    unshifted plant. Measured: shift 0.1: LMI 0.114792 vs Riccati gamma 0.114698 (+0.08 %),
+    whose own loop achieves 0.114807; shift 0.01: 0.115267 vs 0.114685 (+0.51 %), own loop
+    0.11754; shift 1e-4: 0.115556 vs 0.114684 (+0.76 %), but Riccati's own loop achieves
+    0.22476 there (and is unstable at 1e-3): its gamma is consistent across shifts, its
+    controller is not trustworthy at small shifts."""
+    P, d, gamma_riccati, _ = regularized_designs[shift]
     check_design(P, d)
-    K, _, gamma_riccati, _ = ct.hinfsyn(P, rp.nmeas, rp.ncon)
-    cl = P.lft(K)
-    assert norms.is_stable(cl)
-    ref = norms.hinf_norm(cl)
-    # issue target: within 1 % of the Riccati optimum. Measured: LMI achieved 0.115556 (bound
-    # 0.115601), 0.76 % above the gamma 0.11468 that ct.hinfsyn returns; but ct.hinfsyn's own
-    # closed loop has H-inf norm 0.22476, and slycot.sb10ad (job=4) finds no admissible
-    # controller for any gamma <= 10 on this plant (D12 = 1e-3, also after scaling u), so no
-    # trustworthy Riccati optimum exists to compare with. The LMI design is far better.
-    assert d.gamma1 <= ref * 1.05
-    assert d.gamma1 <= 1.01 * gamma_riccati   # within 1 % of the gamma Riccati claims
-    assert d.gamma1 <= d.gamma1_bound * (1 + RTOL_BOUND)
+    assert gamma_riccati * (1 - 1e-3) <= d.gamma1 <= gamma_riccati * 1.01
+    assert norms.is_stable(gp.P_hinf.lft(d.K))
+
+
+def test_beam_riccati_trustworthy_at_large_shift(regularized_designs):
+    """Where Riccati's controller achieves its gamma (shift 0.1), the LMI design is no worse."""
+    _, d, gamma_riccati, own = regularized_designs[1e-1]
+    assert own <= gamma_riccati * (1 + 5e-3)
+    assert d.gamma1 <= own * (1 + 1e-3)
+
+
+def test_beam_regularization_limit(gp, beam_hinf, regularized_designs):
+    """On the original plant the LMI optimum is the limit as the regularization shrinks."""
+    levels = [regularized_designs[s][1].gamma1 for s in RICCATI_SHIFTS]
+    assert levels == sorted(levels)                         # shift 0.1 -> 1e-4: increasing
+    assert levels[-1] == pytest.approx(beam_hinf.gamma1, rel=1e-3)
+    assert abs(levels[-1] - beam_hinf.gamma1) < abs(levels[0] - beam_hinf.gamma1)
 
 
 # --------------------------------------------------------------------------------------------
