@@ -36,6 +36,6 @@ class NotStabilizableError(SynthesisError, ValueError):
 class VerificationError(SynthesisError):
     """The reconstructed controller failed independent verification.
 
-    Raised when the closed loop is unstable or an achieved norm exceeds the LMI bound by more
-    than the allowed tolerance.
+    Raised when the closed loop is unstable, an achieved norm exceeds the LMI bound by more
+    than the allowed tolerance, or the certified gamma1 exceeds ``hinf_max``.
     """

@@ -81,6 +81,11 @@ class SynthesisOptions:
     condition_tol : float
         Solver tolerance of the conditioning stage (it only needs a well-centred feasible
         point; at 1e-8 it crept for 140-200 iterations on the beam, at 1e-6 it took ~25).
+    condition_gap_tol : float
+        Duality-gap tolerance of the conditioning stage: its objective, the margin t, is
+        needed to about 1 % only, while feasibility is still solved to ``condition_tol``.
+        Measured on the beam (9 designs): 17-26 iterations instead of 25-51, bounds changed
+        by less than the 0.2 % relaxation, every design verified.
     rho_factors : tuple of float
         Conditioning stage bounds ``X, Y <= rho I`` with rho = factor times the largest
         eigenvalue of X and Y at the optimum (so the optimum itself satisfies the first bound),
@@ -126,6 +131,7 @@ class SynthesisOptions:
     relax: float = 2e-3
     condition: bool = True
     condition_tol: float = 1e-6
+    condition_gap_tol: float = 1e-2
     rho_factors: tuple[float, ...] = (2.0, 1e2, 1e4)
     minreal: bool = True
     balance: bool = False
@@ -145,6 +151,7 @@ class SynthesisOptions:
         if self.margin is not None:
             _check_positive("margin", self.margin, allow_zero=True)
         _check_positive("relax", self.relax, allow_zero=True, upper=1.0)
+        _check_positive("condition_gap_tol", self.condition_gap_tol, upper=1.0)
         if not self.rho_factors or any(not np.isfinite(r) or r < 1 for r in self.rho_factors):
             raise ValueError(f"rho_factors = {self.rho_factors!r} is out of range: allowed a "
                              "non-empty tuple of finite values >= 1")
@@ -513,8 +520,11 @@ class _Problem:
         I_n = np.eye(n)
         X, Y = v["X"], v["Y"]
         Xb = cp.bmat([[Y, I_n], [I_n, X]])
-        # Xb > 0 is implied by the H2 LMI below when there is one (Xb is its leading block)
-        cons = [] if s.nz2 else [Xb >> eps * np.eye(2 * n)]
+        # Xb > 0 is implied by the H2 LMI below when there is one (Xb is its leading block);
+        # without one, the conditioning margin t shares the cone of Xb > 0
+        t_own = s.conditioning and not s.nz2
+        cons = [] if s.nz2 else [Xb - (v["t"] if t_own else 0) * np.eye(2 * n)
+                                 >> eps * np.eye(2 * n)]
         if not s.nh_zero:
             cons += [v["NhC2"] == v["Nh"] @ p["C2"], v["NhD21"] == v["Nh"] @ p["D21"]]
         r = self._rows()                       # closed-loop poles in Re(s) < -h
@@ -533,7 +543,9 @@ class _Problem:
             cons.append(v["mu"] <= p["mu_max"])
         if s.conditioning:
             cons += [self.objective_expr <= p["obj_max"], X << p["rho"] * I_n,
-                     Y << p["rho"] * I_n, Xb >> v["t"] * np.eye(2 * n)]
+                     Y << p["rho"] * I_n]
+            if not t_own:
+                cons.append(Xb >> v["t"] * np.eye(2 * n))
         if s.radius:
             vec = cp.hstack([cp.vec(x, order="F") for k, x in sorted(self.v.items()) if k != "t"])
             cons.append(cp.norm(vec, 2) <= p["radius"])
@@ -906,6 +918,7 @@ def _check_cap_feasible(P, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOp
                               status="hinf_max_below_optimum")
 
 
+CAP_RTOL = 1e-6   # relative excess of the gamma1 bound over hinf_max that is accepted
 RELAX_LADDER = (1e-2, 3e-2, 1e-1)   # conditioning relaxations tried after a failed verification
 
 
@@ -934,9 +947,9 @@ def _candidates(sol, status, base, values, optimum, opts, tol_used, diag, attemp
             values.update(obj_max=optimum * (1.0 + relax) + opts.lmi_margin, rho=rho)
             try:
                 st2, it2, ts2, _ = _solve_with_retries(
-                    cond, values, dataclasses.replace(opts, solver_tol=max(tol_used,
-                                                                           opts.condition_tol)),
-                    "conditioning")
+                    cond, values, dataclasses.replace(
+                        opts, solver_tol=max(tol_used, opts.condition_tol),
+                        gap_tol=opts.condition_gap_tol), "conditioning")
             except SynthesisError as exc:
                 attempts.append(f"conditioning at relax {relax:g}, rho {rho:.3g}: {exc.status}")
                 continue
@@ -962,6 +975,11 @@ def _finish(P, pl: _Plant, spec: _Spec, sol: dict, status: str, opts: SynthesisO
     K = ct.ss(Ak, Bk, Ck, Dk, inputs=P.output_labels[nz:], outputs=P.input_labels[nw:], name="K")
     g1b = _bound(sol, "mu", spec.nz_inf, 1.0 / pl.zs ** 2)
     g2b = _bound(sol, "nu", spec.nz2, pl.w0 / pl.zs ** 2)
+    if spec.mu_max is not None and g1b > np.sqrt(spec.mu_max) * (1 + CAP_RTOL):
+        # a loosely converged (conditioning) point may exceed the cap within the solver's
+        # feasibility tolerance: it does not certify gamma1 <= hinf_max, try the next one
+        raise VerificationError(f"gamma1 bound {g1b:.6g} exceeds hinf_max "
+                                f"{np.sqrt(spec.mu_max):.6g}", status="hinf_max_exceeded")
     diag.update(cond_I_minus_XY=cond_xy,
                 fastest_controller_pole=float(np.abs(np.linalg.eigvals(Ak)).max(initial=0.0)))
     ver = verify(P, K, nz_inf=spec.nz_inf or None, nz2=spec.nz2 or None, gamma1_bound=g1b,
