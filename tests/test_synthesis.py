@@ -430,9 +430,9 @@ def regularized_designs(gp):
 def test_beam_regularized_vs_riccati(gp, regularized_designs, shift):
     """Beam plant made regular (beam states shifted by -shift, sensor noise 1e-3): the LMI's
     achieved H-inf norm within 1 % of the Riccati optimum, and its controller stabilises the
-    unshifted plant. Measured: shift 0.1: LMI 0.114792 vs Riccati gamma 0.114698 (+0.08 %),
-    whose own loop achieves 0.114807; shift 0.01: 0.115267 vs 0.114685 (+0.51 %), own loop
-    0.11754; shift 1e-4: 0.115556 vs 0.114684 (+0.76 %), but Riccati's own loop achieves
+    unshifted plant. Measured: shift 0.1: LMI 0.114831 vs Riccati gamma 0.114698 (+0.12 %),
+    whose own loop achieves 0.114807; shift 0.01: 0.115370 vs 0.114685 (+0.60 %), own loop
+    0.11754; shift 1e-4: 0.115663 vs 0.114684 (+0.85 %), but Riccati's own loop achieves
     0.22476 there (and is unstable at 1e-3): its gamma is consistent across shifts, its
     controller is not trustworthy at small shifts."""
     P, d, gamma_riccati, _ = regularized_designs[shift]
