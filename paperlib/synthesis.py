@@ -422,7 +422,7 @@ class _Problem:
         n, nw, nu, ny = s.n, s.nw, s.nu, s.ny
         par = cp.Parameter
         self.p = {"A": par((n, n)), "B1": par((n, nw)), "B2": par((n, nu)), "C2": par((ny, n)),
-                  "D21": par((ny, nw)), "eps": par(nonneg=True), "h": par(nonneg=True),
+                  "D21": par((ny, nw)), "eps": par(nonneg=True),
                   "c_mu": par(nonneg=True),
                   "c_nu": par(nonneg=True), "alpha": par(pos=True)}
         for tag, nz in (("inf", s.nz_inf), ("2", s.nz2)):
@@ -453,6 +453,8 @@ class _Problem:
             self.v["Qt"] = cp.Variable((s.nz2, s.nz2), symmetric=True)
         if s.conditioning:
             self.v["t"] = cp.Variable()
+        # (G1, G2, W) of the LMI from which values() recovers an eliminated Kh
+        self.kh_blocks: tuple | None = None
         self.objective_expr = 0
         if s.nz_inf:
             self.objective_expr = self.objective_expr + self.p["c_mu"] * self.v["mu"]
@@ -467,19 +469,19 @@ class _Problem:
 
     # -- affine pieces of the change of variables ------------------------------------------
     def _rows(self) -> dict[str, Any]:
-        """Row blocks of Ab + Ab^T + 2 h Xb and Bb: the Y rows (1) and the X rows (2).
+        """Row blocks of Ab + Ab^T and Bb: the Y rows (1) and the X rows (2).
 
         ``He21`` (the only place Kh enters) is None when Kh is eliminated.
         """
         p, v, s = self.p, self.v, self.s
-        A, B1, B2, C2, D21, h = p["A"], p["B1"], p["B2"], p["C2"], p["D21"], p["h"]
+        A, B1, B2, C2, D21 = p["A"], p["B1"], p["B2"], p["C2"], p["D21"]
         X, Y, Lh, Mh = v["X"], v["Y"], v["Lh"], v["Mh"]
         B2NC, B2ND = (0, 0) if s.nh_zero else (B2 @ v["NhC2"], B2 @ v["NhD21"])
         AY, XA = A @ Y + B2 @ Mh, X @ A + Lh @ C2
         # He21 = Kh + kh_offset; with Kh eliminated, values() recovers Kh from the LMI blocks
-        self.kh_offset = (A + B2NC).T + 2 * h * np.eye(s.n)
+        self.kh_offset = (A + B2NC).T
         he21 = None if s.eliminate_kh else v["Kh"] + self.kh_offset
-        return dict(He11=AY + AY.T + 2 * h * Y, He22=XA + XA.T + 2 * h * X, He21=he21,
+        return dict(He11=AY + AY.T, He22=XA + XA.T, He21=he21,
                     Bb1=B1 + B2ND, Bb2=X @ B1 + Lh @ D21)
 
     def _channel(self, tag: str):
@@ -527,7 +529,7 @@ class _Problem:
                                  >> eps * np.eye(2 * n)]
         if not s.nh_zero:
             cons += [v["NhC2"] == v["Nh"] @ p["C2"], v["NhD21"] == v["Nh"] @ p["D21"]]
-        r = self._rows()                       # closed-loop poles in Re(s) < -h
+        r = self._rows()
         if s.nz_inf:
             cons += self._lyapunov_lmis(r, *self._inf_blocks(r))
         if s.nz2:
@@ -579,7 +581,6 @@ class _Problem:
         if self.s.nh_zero:
             out["Nh"] = np.zeros((self.s.nu, self.s.ny))
         return out
-
 
     def _central_kh(self) -> np.ndarray:
         """Kh of the eliminated LMI, from He21 = G2 W^-1 G1^T (the paper's K in eq. 35-39).
@@ -701,7 +702,7 @@ def _values(pl: _Plant, spec: _Spec, opts: SynthesisOptions) -> dict[str, Any]:
     """
     values = _plant_values(pl, spec)
     z2 = pl.zs ** 2
-    values.update(eps=opts.lmi_margin, h=0.0, c_mu=spec.c_mu / z2, c_nu=spec.c_nu * pl.w0 / z2,
+    values.update(eps=opts.lmi_margin, c_mu=spec.c_mu / z2, c_nu=spec.c_nu * pl.w0 / z2,
                   alpha=spec.alpha, radius=opts.variable_radius,
                   mu_max=None if spec.mu_max is None else spec.mu_max * z2)
     return values
@@ -758,10 +759,15 @@ PROBE_TOL = 1e-5                  # tolerance of the scaling probe (only X, Y, l
 _PROBE_CACHE: dict[bytes, tuple[float, np.ndarray | None]] = {}
 
 
-def _probe_key(pl: _Plant, spec: _Spec) -> bytes:
+PROBE_OPTIONS = ("solver_tol", "margin", "static_regularization", "max_iter",
+                 "variable_radius")   # the options a probe solve depends on (its cache key)
+
+
+def _probe_key(pl: _Plant, spec: _Spec, opts: SynthesisOptions) -> bytes:
     parts = [np.ascontiguousarray(getattr(pl, k)).tobytes()
              for k in ("A", "B1", "B2", "C1", "D11", "D12", "C2", "D21")]
-    return b"|".join([repr((spec, pl.A.shape)).encode()] + parts)
+    used = tuple(getattr(opts, k) for k in PROBE_OPTIONS)
+    return b"|".join([repr((spec, used, pl.A.shape)).encode()] + parts)
 
 
 def _with_scaling(pl: _Plant, zs: float, T: np.ndarray | None) -> _Plant:
@@ -783,10 +789,12 @@ def _scaled_by_probe(pl: _Plant, spec: _Spec, base: dict, opts: SynthesisOptions
     are used. A probe of a canonical problem (unit weights) cached for a whole sweep was
     tried first: at weights (0.95, 0.05) its balancing left the main solve creeping to the
     iteration limit and the retry returned a point 14 % worse than a known feasible one. The
-    result is cached per (plant, problem), so a repeated call gives the same design. A failed
-    probe leaves the plant as it is (the main solve then reports its own failure).
+    result is cached per (plant, problem, solver options), so a repeated call gives the same
+    design. A sweep over the Lyapunov scale may share one probe on purpose
+    (``probe_lyapunov_scale``). A failed probe leaves the plant as it is (the main solve then
+    reports its own failure).
     """
-    key = _probe_key(pl, spec)
+    key = _probe_key(pl, spec, opts)
     if key in _PROBE_CACHE:
         return _with_scaling(pl, *_PROBE_CACHE[key]), 0, 0.0
     prob = _compiled(_Structure(conditioning=False, **base))
@@ -797,14 +805,12 @@ def _scaled_by_probe(pl: _Plant, spec: _Spec, base: dict, opts: SynthesisOptions
             work = _with_scaling(pl, zs, None)
             _, it, ts, _ = _solve_with_retries(prob, _values(work, spec, popts), popts, "probe")
             iters, t_solve = iters + it, t_solve + ts
-            if step == "level":
-                new = _level_rescaled(work, prob.values())
-                if new is None:
-                    T = _lyapunov_transform(prob.values())
-                    break
-                zs = new.zs
-            else:
-                T = _lyapunov_transform(prob.values())
+            sol = prob.values()
+            new = _level_rescaled(work, sol) if step == "level" else None
+            if new is None:
+                T = _lyapunov_transform(sol)
+                break
+            zs = new.zs
     except SynthesisError:
         zs, T = pl.zs, None
     _PROBE_CACHE[key] = (zs, T)

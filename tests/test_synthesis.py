@@ -132,20 +132,32 @@ def test_sgc_mixed(weights):
         assert a <= b * (1 + RTOL_BOUND)
 
 
-@pytest.mark.parametrize("call, opt", [
-    (lambda **kw: hinfsyn_lmi(SGC_HINF, 1, 1, **kw), lambda d: d.gamma1),
-    (lambda **kw: h2syn_lmi(SGC_H2, 1, 1, **kw), lambda d: d.gamma2),
+@pytest.mark.parametrize("call, optimum", [
+    (lambda: hinfsyn_lmi(SGC_HINF, 1, 1), lambda d: (d.gamma1, SGC_HINF_OPT)),
+    (lambda: h2syn_lmi(SGC_H2, 1, 1), lambda d: (d.gamma2, SGC_H2_OPT)),
 ])
-def test_kh_elimination_matches_full_lmi(call, opt):
-    """Kh eliminated (default) and Kh kept as a variable (forced by a variable radius) give the
-    same optimum: the projection lemma is exact and the closed-form Kh satisfies the LMI."""
-    eliminated, full = call(), call(variable_radius=1e9)
+def test_kh_elimination_matches_full_lmi(monkeypatch, call, optimum):
+    """Kh eliminated (default) and Kh kept as a variable give the same optimum: the projection
+    lemma is exact and the closed-form Kh satisfies the LMI."""
     assert syn._Structure(n=4, nw=1, nu=1, ny=1, nz_inf=2, nz2=0, nh_zero=False,
                           d2_zero=False, mu_cap=False, conditioning=False,
                           radius=False).eliminate_kh
-    assert opt(eliminated) == pytest.approx(opt(full), rel=2e-3)
-    assert opt(eliminated) == pytest.approx(
-        SGC_HINF_OPT if opt(eliminated) > 9 else SGC_H2_OPT, rel=5e-3)
+    syn._PROBE_CACHE.clear()
+    eliminated = call()
+    syn._compiled.cache_clear()
+    syn._PROBE_CACHE.clear()
+    monkeypatch.setattr(syn._Structure, "eliminate_kh", property(lambda self: False))
+    try:
+        full = call()
+        assert "Kh" in syn._compiled(syn._Structure(
+            n=SGC_HINF.nstates, nw=1, nu=1, ny=1, nz_inf=2, nz2=0, nh_zero=False,
+            d2_zero=False, mu_cap=False, conditioning=False, radius=False)).v
+    finally:
+        syn._compiled.cache_clear()
+        syn._PROBE_CACHE.clear()
+    (a, best), (b, _) = optimum(eliminated), optimum(full)
+    assert a == pytest.approx(b, rel=2e-3)
+    assert a == pytest.approx(best, rel=5e-3)
 
 
 def test_kh_kept_when_two_lmis_share_it():
@@ -242,6 +254,7 @@ def test_random_hinf_fraction_returned():
     (lambda: hinfsyn_lmi(SGC_HINF, 1, 1, solver_tol=-1.0), "solver_tol"),
     (lambda: hinfsyn_lmi(SGC_HINF, 1, 1, max_iter=0), "max_iter"),
     (lambda: hinfsyn_lmi(SGC_HINF, 1, 1, rho_factors=(0.5,)), "rho_factors"),
+    (lambda: hinfsyn_lmi(SGC_HINF, 1, 1, condition_gap_tol=0.0), "condition_gap_tol"),
     (lambda: h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, probe_lyapunov_scale=0.0),
      "probe_lyapunov_scale"),
 ])
@@ -395,6 +408,16 @@ def _outcome(call):
     except SynthesisError as exc:
         return type(exc).__name__, exc.status
     return tuple(np.asarray(getattr(d.K, k)).tobytes() for k in "ABCD")
+
+
+def test_probe_cache_keyed_by_solver_options():
+    """A probe computed under other solver options is not re-used."""
+    syn._PROBE_CACHE.clear()
+    hinfsyn_lmi(SGC_HINF, 1, 1)
+    hinfsyn_lmi(SGC_HINF, 1, 1, static_regularization=1e-6)
+    assert len(syn._PROBE_CACHE) == 2
+    hinfsyn_lmi(SGC_HINF, 1, 1, condition=False)   # not a solver option of the probe
+    assert len(syn._PROBE_CACHE) == 2
 
 
 def test_result_independent_of_previous_solves():
