@@ -18,8 +18,8 @@ of the LMI's own Lyapunov variables: without it, X ~ 1e6 against Y ~ 1e-4 let th
 relative tolerance break [[Y, I], [I, X]] > 0 and the controllers failed verification). Every
 strict LMI carries a margin tied to the solver tolerance; after the optimum a conditioning
 stage relaxes the objective by ``relax`` and maximises the smallest eigenvalue of
-[[Y, I], [I, X]] with X, Y <= rho I (rho and relax increased adaptively when a candidate
-fails); the controller is reconstructed from a balanced factorization of I - XY with linear
+[[Y, I], [I, X]] with trace(X), trace(Y) <= rho (rho and relax increased adaptively when a
+candidate fails); the controller is reconstructed from a balanced factorization of I - XY with linear
 solves and mapped back to the original coordinates. Wherever Kh enters one LMI only (H-inf
 alone, H2 alone, and the mixed problem with lyapunov_scale >= 1, where the H2 Lyapunov LMI is
 implied), it is eliminated by the projection lemma: that LMI splits into two of size
@@ -87,9 +87,12 @@ class SynthesisOptions:
         Measured on the beam (9 designs): 17-26 iterations instead of 25-51, bounds changed
         by less than the 0.2 % relaxation, every design verified.
     rho_factors : tuple of float
-        Conditioning stage bounds ``X, Y <= rho I`` with rho = factor times the largest
-        eigenvalue of X and Y at the optimum (so the optimum itself satisfies the first bound),
-        tried smallest first.
+        Conditioning stage bounds ``trace(X), trace(Y) <= rho`` with rho = factor times the
+        larger trace of X and Y at the optimum (so the optimum itself satisfies the first
+        bound), tried smallest first. X and Y are positive definite there, so the bound also
+        gives ``X, Y <= rho I``. Two linear constraints instead of two n x n semidefinite
+        cones: measured on the beam's mixed design (0.6, 0.4), 21 conditioning iterations
+        at 24.5 ms instead of 22 at 28.3 ms, cond(I - XY) 4.4e7 instead of 7.7e7.
     minreal, balance, io_scale : bool
         Plant preprocessing: minimal realization, diagonal (Osborne) state balancing,
         input/output scaling of u and y. Balancing is off by default: on the beam plant built
@@ -432,7 +435,9 @@ class _Problem:
         if s.mu_cap:
             self.p["mu_max"] = par(nonneg=True)
         if s.conditioning:
-            self.p["obj_max"] = par(nonneg=True)
+            # the relaxed objective bound, its row scaled by w (cw_mu = w c_mu, ...)
+            self.p.update(obj_max=par(nonneg=True), cw_mu=par(nonneg=True),
+                          cw_nu=par(nonneg=True))
             self.p["rho"] = par(pos=True)
         if s.radius:
             self.p["radius"] = par(pos=True)
@@ -544,8 +549,10 @@ class _Problem:
         if s.mu_cap:
             cons.append(v["mu"] <= p["mu_max"])
         if s.conditioning:
-            cons += [self.objective_expr <= p["obj_max"], X << p["rho"] * I_n,
-                     Y << p["rho"] * I_n]
+            # trace bounds: linear, and X, Y > 0 here, so they also bound X, Y <= rho I
+            relaxed = sum(p[f"cw_{k}"] * v[k] for k in ("mu", "nu") if k in v)
+            cons += [relaxed <= p["obj_max"], cp.trace(X) <= p["rho"],
+                     cp.trace(Y) <= p["rho"]]
             if not t_own:
                 cons.append(Xb >> v["t"] * np.eye(2 * n))
         if s.radius:
@@ -931,9 +938,9 @@ RELAX_LADDER = (1e-2, 3e-2, 1e-1)   # conditioning relaxations tried after a fai
 def _candidates(sol, status, base, values, optimum, opts, tol_used, diag, attempts):
     """Points to reconstruct, best first.
 
-    The conditioning stage (maximise t with [[Y, I], [I, X]] >= t I, X, Y <= rho I, objective
-    <= (1 + relax) * optimum) is tried for relax = ``opts.relax`` with rho = each factor of
-    ``opts.rho_factors`` times the largest eigenvalue of X and Y at the optimum (smallest
+    The conditioning stage (maximise t with [[Y, I], [I, X]] >= t I, trace(X), trace(Y) <= rho,
+    objective <= (1 + relax) * optimum) is tried for relax = ``opts.relax`` with rho = each
+    factor of ``opts.rho_factors`` times the larger trace of X and Y at the optimum (smallest
     first: a loose bound lets X, Y grow to rho and the solver's relative tolerance then loses
     definiteness), then the optimum itself, then the larger relaxations of
     :data:`RELAX_LADDER` (adaptive relaxation).
@@ -946,11 +953,12 @@ def _candidates(sol, status, base, values, optimum, opts, tol_used, diag, attemp
         return
     cond = _compiled(_Structure(conditioning=True, **base))
     ladder = [opts.relax] + [r for r in RELAX_LADDER if r > opts.relax]
-    scale = max(float(np.linalg.eigvalsh((sol[k] + sol[k].T) / 2)[-1]) for k in ("X", "Y"))
+    scale = max(float(np.trace(sol[k])) for k in ("X", "Y"))
     for k, relax in enumerate(ladder):
         for factor in opts.rho_factors:
             rho = factor * max(scale, 1.0)
-            values.update(obj_max=optimum * (1.0 + relax) + opts.lmi_margin, rho=rho)
+            values.update(rho=rho, **_relaxed_row(values, optimum * (1.0 + relax)
+                                                  + opts.lmi_margin, scale))
             try:
                 st2, it2, ts2, _ = _solve_with_retries(
                     cond, values, dataclasses.replace(
@@ -970,6 +978,20 @@ def _candidates(sol, status, base, values, optimum, opts, tol_used, diag, attemp
         if k == 0:
             diag.update(relax_used=0.0, rho=None, conditioning_margin=None)
             yield 0.0, sol, status, 0, 0.0
+
+
+def _relaxed_row(values: dict, obj_max: float, scale: float) -> dict[str, float]:
+    """Parameters of the conditioning stage's row ``c_mu mu + c_nu nu <= obj_max``, scaled by w.
+
+    Clarabel's feasibility test is relative to the size of the iterate, ||x|| ~ trace(X),
+    which on the beam is about 1e4 while the objective is about 1e-2. Unscaled, the row
+    was violated: at the 0.2 % relaxation the beam's objective rose 0.38 % (mixed) and
+    0.41 % (H-inf) above the optimum, 1.7 % with the trace bounds. Scaled so that its
+    entries are as large as trace(X), it holds to the solver tolerance
+    (``test_conditioning_stays_within_relaxation``).
+    """
+    w = max(scale, 1.0) / obj_max
+    return dict(obj_max=w * obj_max, cw_mu=w * values["c_mu"], cw_nu=w * values["c_nu"])
 
 
 def _finish(P, pl: _Plant, spec: _Spec, sol: dict, status: str, opts: SynthesisOptions,

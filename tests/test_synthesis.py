@@ -373,6 +373,29 @@ def test_beam_mixed_limit_h2(gp, beam_h2):
     assert d.gamma2_bound >= beam_h2.gamma2_bound * (1 - 1e-2)
 
 
+RELAX_OBJECTIVES = {
+    "sgc_hinf": (lambda: hinfsyn_lmi(SGC_HINF, 1, 1), (1.0, 0.0)),
+    "sgc_mixed": (lambda: h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(0.5, 0.5)), (0.5, 0.5)),
+}
+
+
+@pytest.mark.parametrize("name", ["sgc_hinf", "sgc_mixed", "beam_hinf", "beam_mixed"])
+def test_conditioning_stays_within_relaxation(gp, beam_hinf, name):
+    """The conditioning point's certified objective alpha1 g1b^2 + alpha2 g2b^2 is at most
+    (1 + relax) times the optimum, as documented. Before the relaxed row was scaled, the
+    solver's feasibility tolerance (relative to trace X ~ 1e4 on the beam) let the beam's
+    H-inf level rise 0.41 % instead of 0.2 %."""
+    calls = dict(RELAX_OBJECTIVES, beam_hinf=(lambda: beam_hinf, (1.0, 0.0)), beam_mixed=(
+        lambda: h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, nz2=gp.nz2, weights=(0.6, 0.4),
+                              h2_strictly_proper=True), (0.6, 0.4)))
+    call, (a1, a2) = calls[name]
+    d = call()
+    dg = d.diagnostics
+    assert dg["relax_used"] == pytest.approx(syn.SynthesisOptions().relax)
+    objective = a1 * d.gamma1_bound ** 2 + a2 * (d.gamma2_bound or 0.0) ** 2
+    assert dg["optimum"] * (1 - 1e-4) <= objective <= dg["optimum"] * (1 + dg["relax_used"]) * (1 + 1e-4)
+
+
 def test_beam_shared_probe(gp):
     """A scaling probe taken at alpha = 1 (as the alpha search does) still gives a verified,
     near-optimal design at alpha = 0.5."""
@@ -453,9 +476,9 @@ def regularized_designs(gp):
 def test_beam_regularized_vs_riccati(gp, regularized_designs, shift):
     """Beam plant made regular (beam states shifted by -shift, sensor noise 1e-3): the LMI's
     achieved H-inf norm within 1 % of the Riccati optimum, and its controller stabilises the
-    unshifted plant. Measured: shift 0.1: LMI 0.114831 vs Riccati gamma 0.114698 (+0.12 %),
-    whose own loop achieves 0.114807; shift 0.01: 0.115370 vs 0.114685 (+0.60 %), own loop
-    0.11754; shift 1e-4: 0.115663 vs 0.114684 (+0.85 %), but Riccati's own loop achieves
+    unshifted plant. Measured: shift 0.1: LMI 0.114779 vs Riccati gamma 0.114698 (+0.07 %),
+    whose own loop achieves 0.114807; shift 0.01: 0.115258 vs 0.114685 (+0.50 %), own loop
+    0.11754; shift 1e-4: 0.115532 vs 0.114684 (+0.74 %), but Riccati's own loop achieves
     0.22476 there (and is unstable at 1e-3): its gamma is consistent across shifts, its
     controller is not trustworthy at small shifts."""
     P, d, gamma_riccati, _ = regularized_designs[shift]
