@@ -82,10 +82,16 @@ class SynthesisOptions:
         Solver tolerance of the conditioning stage (it only needs a well-centred feasible
         point; at 1e-8 it crept for 140-200 iterations on the beam, at 1e-6 it took ~25).
     condition_gap_tol : float
-        Duality-gap tolerance of the conditioning stage: its objective, the margin t, is
-        needed to about 1 % only, while feasibility is still solved to ``condition_tol``.
-        Measured on the beam (9 designs): 17-26 iterations instead of 25-51, bounds changed
-        by less than the 0.2 % relaxation, every design verified.
+        Duality-gap tolerance (absolute and relative, Clarabel stops at the first met) of
+        the conditioning stage, whose objective is the margin t, while feasibility is still
+        solved to ``condition_tol``. Measured on the beam (9 designs): 17-26 iterations
+        instead of 25-51, bounds changed by less than the 0.2 % relaxation, every design
+        verified. The stage is a centring step, not an exact maximisation: on the beam t is
+        about 0.03 while Clarabel's feasibility test allows residuals of about
+        ``condition_tol`` times trace(X) ~ 1e-2, and other solver settings (chordal
+        decomposition without merging) returned points with t up to 0.13 in the same
+        relaxed set. The returned t (``conditioning_margin``) was measured 4-9 % below the
+        smallest eigenvalue of [[Y, I], [I, X]] at the returned point.
     rho_factors : tuple of float
         Conditioning stage bounds ``trace(X), trace(Y) <= rho`` with rho = factor times the
         larger trace of X and Y at the optimum (so the optimum itself satisfies the first
