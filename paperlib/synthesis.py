@@ -19,15 +19,14 @@ relative tolerance break [[Y, I], [I, X]] > 0 and the controllers failed verific
 strict LMI carries a margin tied to the solver tolerance; after the optimum a conditioning
 stage relaxes the objective by ``relax`` and maximises the smallest eigenvalue of
 [[Y, I], [I, X]] with trace(X), trace(Y) <= rho (rho and relax increased adaptively when a
-candidate fails); the controller is reconstructed from a balanced factorization of I - XY with linear
-solves and mapped back to the original coordinates. Wherever Kh enters one LMI only (H-inf
-alone, H2 alone, and the mixed problem with lyapunov_scale >= 1, where the H2 Lyapunov LMI is
-implied), it is eliminated by the projection lemma: that LMI splits into two of size
+candidate fails); the controller is reconstructed from a balanced factorization of I - XY
+with linear solves and mapped back to the original coordinates. Wherever Kh enters one LMI
+only (H-inf alone, H2 alone, and the mixed problem with lyapunov_scale >= 1, where the H2
+Lyapunov LMI is implied), it is eliminated by the projection lemma: that LMI splits into two of size
 n + nw + nz instead of one of 2n + nw + nz, and Kh is recovered in closed form afterwards
 (measured on the beam: 12-17 ms per interior-point iteration instead of 21-28 ms). Every
-returned controller is verified on
-the *original* plant (:func:`paperlib.norms.verify`): closed loop stable and achieved norms not
-above the LMI bounds.
+returned controller is verified on the *original* plant (:func:`paperlib.norms.verify`):
+closed loop stable and achieved norms not above the LMI bounds.
 
 The compiled cvxpy problems take the plant data as Parameters (DPP), so designs on plants of
 the same dimensions (sweeps over weights, Lyapunov scale or readings of the paper) re-use
@@ -97,8 +96,9 @@ class SynthesisOptions:
         larger trace of X and Y at the optimum (so the optimum itself satisfies the first
         bound), tried smallest first. X and Y are positive definite there, so the bound also
         gives ``X, Y <= rho I``. Two linear constraints instead of two n x n semidefinite
-        cones: measured on the beam's mixed design (0.6, 0.4), 21 conditioning iterations
-        at 24.5 ms instead of 22 at 28.3 ms, cond(I - XY) 4.4e7 instead of 7.7e7.
+        cones: measured on the beam's mixed design (0.6, 0.4), together with the scaled
+        relaxed row of :func:`_relaxed_row`, 21 conditioning iterations at 24.5 ms instead
+        of 22 at 28.3 ms, cond(I - XY) 4.4e7 instead of 7.7e7.
     minreal, balance, io_scale : bool
         Plant preprocessing: minimal realization, diagonal (Osborne) state balancing,
         input/output scaling of u and y. Balancing is off by default: on the beam plant built
@@ -466,17 +466,16 @@ class _Problem:
             self.v["t"] = cp.Variable()
         # (G1, G2, W) of the LMI from which values() recovers an eliminated Kh
         self.kh_blocks: tuple | None = None
-        self.objective_expr = 0
-        if s.nz_inf:
-            self.objective_expr = self.objective_expr + self.p["c_mu"] * self.v["mu"]
-        if s.nz2:
-            self.objective_expr = self.objective_expr + self.p["c_nu"] * self.v["nu"]
         cons = self._constraints()
         if s.conditioning:
             goal = cp.Maximize(self.v["t"])
         else:
-            goal = cp.Minimize(self.objective_expr)
+            goal = cp.Minimize(self._level_cost("c"))
         self.problem = cp.Problem(goal, cons)
+
+    def _level_cost(self, prefix: str):
+        """``{prefix}_mu mu + {prefix}_nu nu`` over the levels this structure has (eq. 29/34)."""
+        return sum(self.p[f"{prefix}_{k}"] * self.v[k] for k in ("mu", "nu") if k in self.v)
 
     # -- affine pieces of the change of variables ------------------------------------------
     def _rows(self) -> dict[str, Any]:
@@ -556,8 +555,7 @@ class _Problem:
             cons.append(v["mu"] <= p["mu_max"])
         if s.conditioning:
             # trace bounds: linear, and X, Y > 0 here, so they also bound X, Y <= rho I
-            relaxed = sum(p[f"cw_{k}"] * v[k] for k in ("mu", "nu") if k in v)
-            cons += [relaxed <= p["obj_max"], cp.trace(X) <= p["rho"],
+            cons += [self._level_cost("cw") <= p["obj_max"], cp.trace(X) <= p["rho"],
                      cp.trace(Y) <= p["rho"]]
             if not t_own:
                 cons.append(Xb >> v["t"] * np.eye(2 * n))
@@ -974,7 +972,7 @@ def _candidates(sol, status, base, values, optimum, opts, tol_used, diag, attemp
                 attempts.append(f"conditioning at relax {relax:g}, rho {rho:.3g}: {exc.status}")
                 continue
             margin = float(cond.v["t"].value)
-            if not margin > 0:    # no point with [[Y, I], [I, X]] > 0 inside X, Y <= rho I
+            if not margin > 0:    # no point with [[Y, I], [I, X]] > 0 inside the trace bounds
                 attempts.append(f"conditioning at relax {relax:g}, rho {rho:.3g}: margin "
                                 f"{margin:.3g} <= 0")
                 yield relax, None, st2, it2, ts2

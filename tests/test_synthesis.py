@@ -373,27 +373,24 @@ def test_beam_mixed_limit_h2(gp, beam_h2):
     assert d.gamma2_bound >= beam_h2.gamma2_bound * (1 - 1e-2)
 
 
-RELAX_OBJECTIVES = {
-    "sgc_hinf": (lambda: hinfsyn_lmi(SGC_HINF, 1, 1), (1.0, 0.0)),
-    "sgc_mixed": (lambda: h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(0.5, 0.5)), (0.5, 0.5)),
-}
-
-
-@pytest.mark.parametrize("name", ["sgc_hinf", "sgc_mixed", "beam_hinf", "beam_mixed"])
-def test_conditioning_stays_within_relaxation(gp, beam_hinf, name):
+@pytest.mark.parametrize("design, weights", [
+    (lambda gp, beam_hinf: hinfsyn_lmi(SGC_HINF, 1, 1), (1.0, 0.0)),
+    (lambda gp, beam_hinf: h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(0.5, 0.5)), (0.5, 0.5)),
+    (lambda gp, beam_hinf: beam_hinf, (1.0, 0.0)),
+    (lambda gp, beam_hinf: h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, nz2=gp.nz2, weights=(0.6, 0.4),
+                                         h2_strictly_proper=True), (0.6, 0.4)),
+], ids=["sgc_hinf", "sgc_mixed", "beam_hinf", "beam_mixed"])
+def test_conditioning_stays_within_relaxation(gp, beam_hinf, design, weights):
     """The conditioning point's certified objective alpha1 g1b^2 + alpha2 g2b^2 is at most
     (1 + relax) times the optimum, as documented. Before the relaxed row was scaled, the
     solver's feasibility tolerance (relative to trace X ~ 1e4 on the beam) let the beam's
     H-inf level rise 0.41 % instead of 0.2 %."""
-    calls = dict(RELAX_OBJECTIVES, beam_hinf=(lambda: beam_hinf, (1.0, 0.0)), beam_mixed=(
-        lambda: h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, nz2=gp.nz2, weights=(0.6, 0.4),
-                              h2_strictly_proper=True), (0.6, 0.4)))
-    call, (a1, a2) = calls[name]
-    d = call()
+    d = design(gp, beam_hinf)
     dg = d.diagnostics
     assert dg["relax_used"] == pytest.approx(syn.SynthesisOptions().relax)
-    objective = a1 * d.gamma1_bound ** 2 + a2 * (d.gamma2_bound or 0.0) ** 2
-    assert dg["optimum"] * (1 - 1e-4) <= objective <= dg["optimum"] * (1 + dg["relax_used"]) * (1 + 1e-4)
+    objective = weights[0] * d.gamma1_bound ** 2 + weights[1] * (d.gamma2_bound or 0.0) ** 2
+    upper = dg["optimum"] * (1 + dg["relax_used"]) * (1 + 1e-4)
+    assert dg["optimum"] * (1 - 1e-4) <= objective <= upper
 
 
 def test_beam_shared_probe(gp):
