@@ -18,12 +18,16 @@ of the LMI's own Lyapunov variables: without it, X ~ 1e6 against Y ~ 1e-4 let th
 relative tolerance break [[Y, I], [I, X]] > 0 and the controllers failed verification). Every
 strict LMI carries a margin tied to the solver tolerance; after the optimum a conditioning
 stage relaxes the objective by ``relax`` and maximises the smallest eigenvalue of
-[[Y, I], [I, X]] with trace(X), trace(Y) <= rho (rho and relax increased adaptively when a
-candidate fails); the controller is reconstructed from a balanced factorization of I - XY
-with linear solves and mapped back to the original coordinates. Wherever Kh enters one LMI
-only (H-inf alone, H2 alone, and the mixed problem with lyapunov_scale >= 1, where the H2
-Lyapunov LMI is implied), it is eliminated by the projection lemma: that LMI splits into two of size
-n + nw + nz instead of one of 2n + nw + nz, and Kh is recovered in closed form afterwards
+[[Y, I], [I, X]] with the traces of the Lyapunov variables bounded by rho. With an H2
+channel it first keeps X (and Nh) at the optimum and moves Y, Mh, Lh and the levels
+(:class:`_FixedXProblem`: the margin then needs an n x n cone instead of a 2n x 2n one);
+if that gives no verified design, X and Y move together, with rho and relax increased
+adaptively when a candidate fails. The controller is reconstructed from a balanced
+factorization of I - XY with linear solves and mapped back to the original coordinates.
+Wherever Kh enters one LMI only (H-inf alone, H2 alone, and the mixed problem with
+lyapunov_scale >= 1, where the H2 Lyapunov LMI is implied), it is eliminated by the
+projection lemma: that LMI splits into two of size n + nw + nz instead of one of
+2n + nw + nz, and Kh is recovered in closed form afterwards
 (measured on the beam: 12-17 ms per interior-point iteration instead of 21-28 ms). Every
 returned controller is verified on the *original* plant (:func:`paperlib.norms.verify`):
 closed loop stable and achieved norms not above the LMI bounds.
@@ -76,7 +80,8 @@ class SynthesisOptions:
         Conditioning stage: the objective may exceed the optimum by this fraction
         (0.002 = 0.2 %; the H-inf level then rises by at most about 0.1 %).
     condition : bool
-        Run the conditioning stage (bounded X, Y, maximal margin of [[Y, I], [I, X]]).
+        Run the conditioning stage (bounded X, Y, maximal margin of [[Y, I], [I, X]]); with an
+        H2 channel its fixed-X form first (``condition_fixed_x``).
     condition_tol : float
         Solver tolerance of the conditioning stage (it only needs a well-centred feasible
         point; at 1e-8 it crept for 140-200 iterations on the beam, at 1e-6 it took ~25).
@@ -91,6 +96,14 @@ class SynthesisOptions:
         decomposition without merging) returned points with t up to 0.13 in the same
         relaxed set. The returned t (``conditioning_margin``) was measured 4-9 % below the
         smallest eigenvalue of [[Y, I], [I, X]] at the returned point.
+    condition_fixed_x : bool
+        With an H2 channel, try the conditioning stage with X (and Nh) fixed at the optimum
+        first (:class:`_FixedXProblem`: Y, Mh, Lh and the levels move, an n x n margin cone,
+        trace(Y) <= the first rho factor times its value at the optimum); if it gives no
+        verified design, the stage over X and Y together follows. Kh-eliminated structures
+        only (H2 alone, mixed with lyapunov_scale >= 1). Without an H2 channel the margin
+        already shares the cone of [[Y, I], [I, X]] > 0, so there is no cone to save; on the
+        beam's H-inf design the fixed-X margin was 0.0023 against 0.011.
     rho_factors : tuple of float
         Conditioning stage bounds ``trace(X), trace(Y) <= rho`` with rho = factor times the
         larger trace of X and Y at the optimum (so the optimum itself satisfies the first
@@ -141,6 +154,7 @@ class SynthesisOptions:
     condition: bool = True
     condition_tol: float = 1e-6
     condition_gap_tol: float = 1e-2
+    condition_fixed_x: bool = True
     rho_factors: tuple[float, ...] = (2.0, 1e2, 1e4)
     minreal: bool = True
     balance: bool = False
@@ -218,8 +232,9 @@ class Design:
     wall_time : float
         Time of the whole call [s].
     diagnostics : dict
-        Scaling used, cond(I - XY), fastest controller pole, conditioning margin, optimum
-        before conditioning, verification summary.
+        Scaling used, cond(I - XY), fastest controller pole, conditioning stage used
+        ("fixed X", "X and Y" or None for the optimum itself) and its margin, optimum before
+        conditioning, verification summary.
     """
 
     K: ct.StateSpace
@@ -566,24 +581,7 @@ class _Problem:
 
     def solve(self, values: dict[str, Any], opts: SynthesisOptions) -> tuple[str, int, float]:
         """Set the parameter values, solve with Clarabel; (status, iterations, solve time)."""
-        for k, val in values.items():
-            if k in self.p:
-                self.p[k].value = val
-        gap = opts.solver_tol if opts.gap_tol is None else max(opts.gap_tol, opts.solver_tol)
-        settings = dict(tol_gap_abs=gap, tol_gap_rel=gap,
-                        tol_feas=opts.solver_tol, max_iter=int(opts.max_iter), max_threads=1,
-                        static_regularization_constant=opts.static_regularization)
-        try:
-            # warm_start=False: cvxpy's default re-uses the previous Clarabel solver object
-            # (``update``) when the problem has no chordal decomposition, and the result then
-            # depended on which problem was solved before (measured on random plants)
-            self.problem.solve(solver=cp.CLARABEL, warm_start=False, **settings)
-        except cp.error.SolverError as exc:
-            raise SolverError(f"Clarabel failed: {exc}", status="solver_error") from exc
-        stats = self.problem.solver_stats
-        iters = int(stats.num_iters or 0) if stats is not None else 0
-        t_solve = float(stats.solve_time or 0.0) if stats is not None else 0.0
-        return str(self.problem.status), iters, t_solve
+        return _clarabel_solve(self.problem, self.p, values, opts)
 
     def values(self) -> dict[str, np.ndarray]:
         out = {k: np.asarray(x.value, dtype=float) for k, x in self.v.items() if x.value is not None}
@@ -600,18 +598,186 @@ class _Problem:
         diag(He11 - G1 W^-1 G1^T, He22 - G2 W^-1 G2^T), negative definite exactly when the two
         eliminated LMIs hold; so the full LMI holds with this Kh.
         """
-        G1, G2, W = (np.asarray(e.value, dtype=float) for e in self.kh_blocks)
-        W = (W + W.T) / 2
-        return G2 @ np.linalg.solve(W, G1.T) - np.asarray(self.kh_offset.value, dtype=float)
+        return _central_kh(self.kh_blocks, np.asarray(self.kh_offset.value, dtype=float))
+
+
+def _central_kh(blocks, offset: np.ndarray) -> np.ndarray:
+    """Kh = G2 W^-1 G1^T - offset from the values of the LMI blocks (G1, G2, W)."""
+    G1, G2, W = (np.asarray(e.value, dtype=float) for e in blocks)
+    return G2 @ np.linalg.solve(_sym(W), G1.T) - offset
+
+
+class _FixedXProblem:
+    """Conditioning stage with X and Nh fixed at the optimum (Kh-eliminated structures).
+
+    With X = Xf fixed, the variables are Y, Mh, Lh and the levels; every LMI stays linear:
+
+    - the two eliminated Lyapunov LMIs (:meth:`_Problem._lyapunov_lmis`) with X-side blocks
+      He22 = Xf A + A^T Xf + Lh C2 + C2^T Lh^T, Bb2 = Xf B1 + Lh D21 (constants "XA", "XB1").
+      The X-side LMI keeps the margin it had at the optimum ("eps_x"): only Lh and the level
+      move in it, and the stage's own margin (10 x ``condition_tol`` = 1e-5 against 1e-7)
+      left no point within the relaxation on the beam (Clarabel failed);
+    - the H2 LMI [[Y, I, Cb1^T], [I, Xf, Cb2^T], [Cb1, Cb2, Qt]] > 0 through its Schur
+      complement on the constant Xf block (Xi = Xf^-1, Cb2 constant with Nh fixed):
+      [[Y - Xi, R^T], [R, Qt - Cb2 Xi Cb2^T]] > 0, R = C1 Y + D12 Mh - Cb2 Xi;
+    - the margin: [[Y, I], [I, Xf]] >= t I holds iff Y - t I >= (Xf - t I)^-1 (t below the
+      smallest eigenvalue of Xf), and on 0 <= t <= t0 the convex function t -> (Xf - t I)^-1
+      lies below its chord, so Y - Xi - t (I + K) >= 0 with K = ((Xf - t0 I)^-1 - Xi) / t0
+      certifies it (exact at t = 0 and t = t0; an n x n cone instead of 2n x 2n);
+    - D_cl = 0 on the H2 channel depends on Nh only, fixed here, so it holds as at the optimum.
+
+    Measured on the beam's mixed designs (weights (0.6, 0.4), (0.3, 0.7), (0.9, 0.1),
+    (0.5, 0.5)) against the stage over X and Y together (which stays the fallback): 16-24
+    interior-point iterations at 6.5-6.9 ms instead of 18-22 at 23.7-24.3 ms, cond(I - XY)
+    1.3e7-8.7e7 instead of 2.4e7-6.1e7, fastest controller pole 707-1160 rad/s instead of
+    948-2386 rad/s, margin t 0.016-0.022 instead of 0.029-0.065. On H2 alone: 18 iterations
+    at 4.3 ms instead of 14 at 21.9 ms, margin 0.015 instead of 0.0096, cond(I - XY) 8.6e7
+    instead of 1.1e8.
+    """
+
+    def __init__(self, s: _Structure):
+        self.s = s
+        n, nw, nu, ny = s.n, s.nw, s.nu, s.ny
+        par = cp.Parameter
+        self.p = {"A": par((n, n)), "B2": par((n, nu)), "C2": par((ny, n)), "D21": par((ny, nw)),
+                  "Bb1": par((n, nw)), "XA": par((n, n)), "XB1": par((n, nw)),
+                  "Xi": par((n, n), symmetric=True), "Kc": par((n, n), symmetric=True),
+                  "t0": par(pos=True), "eps": par(nonneg=True), "eps_x": par(nonneg=True),
+                  "alpha": par(pos=True),
+                  "obj_max": par(nonneg=True), "cw_mu": par(nonneg=True),
+                  "cw_nu": par(nonneg=True), "rho": par(pos=True)}
+        if s.nz_inf:
+            self.p.update({"C1_inf": par((s.nz_inf, n)), "D12_inf": par((s.nz_inf, nu)),
+                           "Db_inf": par((s.nz_inf, nw)), "Cb2_inf": par((s.nz_inf, n))})
+        if s.nz2:
+            self.p.update({"C1_2": par((s.nz2, n)), "D12_2": par((s.nz2, nu)),
+                           "Cb2Xi": par((s.nz2, n)), "S2": par((s.nz2, s.nz2), symmetric=True)})
+        if s.mu_cap:
+            self.p["mu_max"] = par(nonneg=True)
+        self.v = {"Y": cp.Variable((n, n), symmetric=True), "Lh": cp.Variable((n, ny)),
+                  "Mh": cp.Variable((nu, n)), "t": cp.Variable()}
+        if s.nz_inf:
+            self.v["mu"] = cp.Variable(nonneg=True)
+        if s.nz2:
+            self.v.update(nu=cp.Variable(nonneg=True),
+                          Qt=cp.Variable((s.nz2, s.nz2), symmetric=True))
+        self.problem = cp.Problem(cp.Maximize(self.v["t"]), self._constraints())
+
+    def _lmi_blocks(self):
+        """(G1, G2, W) of each eliminated Lyapunov LMI, as in :meth:`_Problem._constraints`."""
+        p, v, s = self.p, self.v, self.s
+        out = []
+        Bb2 = p["XB1"] + v["Lh"] @ p["D21"]
+        if s.nz_inf:
+            Db = p["Db_inf"]
+            W = cp.bmat([[-np.eye(s.nw), Db.T], [Db, -v["mu"] * np.eye(s.nz_inf)]])
+            Cb1 = p["C1_inf"] @ v["Y"] + p["D12_inf"] @ v["Mh"]
+            out.append((cp.hstack([p["Bb1"], Cb1.T]), cp.hstack([Bb2, p["Cb2_inf"].T]), W))
+        if s.nz2 and s.h2_lmi:
+            out.append((p["Bb1"], Bb2, -p["alpha"] * np.eye(s.nw)))
+        return out
+
+    def _constraints(self) -> list:
+        p, v, s = self.p, self.v, self.s
+        n, eps = s.n, p["eps"]
+        Y = v["Y"]
+        AY = p["A"] @ Y + p["B2"] @ v["Mh"]
+        XA = p["XA"] + v["Lh"] @ p["C2"]
+        cons = []
+        for G1, G2, W in self._lmi_blocks():
+            for F, margin in ((cp.bmat([[AY + AY.T, G1], [G1.T, W]]), eps),
+                              (cp.bmat([[XA + XA.T, G2], [G2.T, W]]), p["eps_x"])):
+                cons.append(_sym(F) << -margin * np.eye(F.shape[0]))
+        if s.nz2:
+            R = p["C1_2"] @ Y + p["D12_2"] @ v["Mh"] - p["Cb2Xi"]
+            H2 = cp.bmat([[Y - p["Xi"], R.T], [R, v["Qt"] - p["S2"]]])
+            cons += [_sym(H2) >> eps * np.eye(n + s.nz2),
+                     p["alpha"] * cp.trace(v["Qt"]) <= v["nu"]]
+        if s.mu_cap:
+            cons.append(v["mu"] <= p["mu_max"])
+        level = sum(p[f"cw_{k}"] * v[k] for k in ("mu", "nu") if k in v)
+        cons += [level <= p["obj_max"], cp.trace(Y) <= p["rho"], v["t"] <= p["t0"],
+                 _sym(Y - p["Xi"] - v["t"] * p["Kc"]) >> 0]
+        return cons
+
+    def solve(self, values: dict[str, Any], opts: SynthesisOptions) -> tuple[str, int, float]:
+        """Set the parameter values, solve with Clarabel; (status, iterations, solve time)."""
+        return _clarabel_solve(self.problem, self.p, values, opts)
+
+    def values(self, base: dict[str, np.ndarray], fixed: dict[str, np.ndarray]
+               ) -> dict[str, np.ndarray]:
+        """The solution with X, Nh from the optimum and Kh = G2 W^-1 G1^T - (A + B2 Nh C2)^T."""
+        out = dict(base, X=fixed["X"], Nh=fixed["Nh"])
+        out.update({k: np.asarray(x.value, dtype=float) for k, x in self.v.items()})
+        out["Kh"] = _central_kh(self._lmi_blocks()[0], fixed["kh_offset"])
+        return out
+
+
+FIXED_X_T0 = 0.2   # chord end t0 of the fixed-X margin, as a fraction of the smallest eig of X
+
+
+def _fixed_x_values(values: dict, sol: dict[str, np.ndarray]) -> tuple[dict, dict]:
+    """Constant parameters of :class:`_FixedXProblem` at the optimum ``sol`` (or None)."""
+    A, B1, B2, C2, D21 = (values[k] for k in ("A", "B1", "B2", "C2", "D21"))
+    Xf, Nh = (sol["X"] + sol["X"].T) / 2, sol["Nh"]
+    ex = np.linalg.eigvalsh(Xf)
+    if ex[0] <= 0:
+        return None, None
+    n = Xf.shape[0]
+    Xi = np.linalg.inv(Xf)
+    t0 = FIXED_X_T0 * ex[0]
+    K = (np.linalg.inv(Xf - t0 * np.eye(n)) - Xi) / t0
+    out = dict(Bb1=B1 + B2 @ Nh @ D21, XA=Xf @ A, XB1=Xf @ B1, Xi=_sym(Xi),
+               Kc=_sym(np.eye(n) + K), t0=t0)
+    for tag in ("inf", "2"):
+        if f"C1_{tag}" in values:
+            C1, D11, D12 = (values[f"{k}_{tag}"] for k in ("C1", "D11", "D12"))
+            out[f"Db_{tag}"] = D11 + D12 @ Nh @ D21
+            out[f"Cb2_{tag}"] = C1 + D12 @ Nh @ C2
+    if "Cb2_2" in out:
+        out["Cb2Xi"] = out["Cb2_2"] @ Xi
+        out["S2"] = _sym(out["Cb2Xi"] @ out["Cb2_2"].T)
+    return out, dict(X=Xf, Nh=Nh, kh_offset=(A + B2 @ Nh @ C2).T)
 
 
 def _sym(F):
     return (F + F.T) / 2
 
 
+def _clarabel_solve(problem: cp.Problem, params: dict, values: dict[str, Any],
+                    opts: SynthesisOptions) -> tuple[str, int, float]:
+    """Set the parameter values of a compiled problem, solve it with Clarabel.
+
+    Returns (status, iterations, solve time); cvxpy's SolverError becomes :class:`SolverError`.
+    """
+    for k, val in values.items():
+        if k in params:
+            params[k].value = val
+    gap = opts.solver_tol if opts.gap_tol is None else max(opts.gap_tol, opts.solver_tol)
+    settings = dict(tol_gap_abs=gap, tol_gap_rel=gap,
+                    tol_feas=opts.solver_tol, max_iter=int(opts.max_iter), max_threads=1,
+                    static_regularization_constant=opts.static_regularization)
+    try:
+        # warm_start=False: cvxpy's default re-uses the previous Clarabel solver object
+        # (``update``) when the problem has no chordal decomposition, and the result then
+        # depended on which problem was solved before (measured on random plants)
+        problem.solve(solver=cp.CLARABEL, warm_start=False, **settings)
+    except cp.error.SolverError as exc:
+        raise SolverError(f"Clarabel failed: {exc}", status="solver_error") from exc
+    stats = problem.solver_stats
+    iters = int(stats.num_iters or 0) if stats is not None else 0
+    t_solve = float(stats.solve_time or 0.0) if stats is not None else 0.0
+    return str(problem.status), iters, t_solve
+
+
 @lru_cache(maxsize=64)
 def _compiled(s: _Structure) -> _Problem:
     return _Problem(s)
+
+
+@lru_cache(maxsize=16)
+def _compiled_fixed_x(s: _Structure) -> _FixedXProblem:
+    return _FixedXProblem(s)
 
 
 # --------------------------------------------------------------------------------------------
@@ -942,12 +1108,13 @@ RELAX_LADDER = (1e-2, 3e-2, 1e-1)   # conditioning relaxations tried after a fai
 def _candidates(sol, status, base, values, optimum, opts, tol_used, diag, attempts):
     """Points to reconstruct, best first.
 
-    The conditioning stage (maximise t with [[Y, I], [I, X]] >= t I, trace(X), trace(Y) <= rho,
-    objective <= (1 + relax) * optimum) is tried for relax = ``opts.relax`` with rho = each
-    factor of ``opts.rho_factors`` times the larger trace of X and Y at the optimum (smallest
-    first: a loose bound lets X, Y grow to rho and the solver's relative tolerance then loses
-    definiteness), then the optimum itself, then the larger relaxations of
-    :data:`RELAX_LADDER` (adaptive relaxation).
+    First the fixed-X conditioning stage (:func:`_fixed_x_candidate`), where it applies.
+    Then the stage over X and Y (maximise t with [[Y, I], [I, X]] >= t I, trace(X),
+    trace(Y) <= rho, objective <= (1 + relax) * optimum) is tried for relax = ``opts.relax``
+    with rho = each factor of ``opts.rho_factors`` times the larger trace of X and Y at the
+    optimum (smallest first: a loose bound lets X, Y grow to rho and the solver's relative
+    tolerance then loses definiteness), then the optimum itself, then the larger
+    relaxations of :data:`RELAX_LADDER` (adaptive relaxation).
 
     Yields (relax, solution, status, iterations, solve time) of each candidate; the solution
     is None for a conditioning solve that gave no usable point (its cost still counts).
@@ -958,16 +1125,18 @@ def _candidates(sol, status, base, values, optimum, opts, tol_used, diag, attemp
     cond = _compiled(_Structure(conditioning=True, **base))
     ladder = [opts.relax] + [r for r in RELAX_LADDER if r > opts.relax]
     scale = max(float(np.trace(sol[k])) for k in ("X", "Y"))
+    cond_opts = dataclasses.replace(opts, solver_tol=max(tol_used, opts.condition_tol),
+                                    gap_tol=opts.condition_gap_tol)
+    eps_x = dataclasses.replace(opts, solver_tol=tol_used).lmi_margin
+    yield from _fixed_x_candidate(sol, base, values, optimum, scale, (opts, cond_opts, eps_x),
+                                  diag, attempts)
     for k, relax in enumerate(ladder):
         for factor in opts.rho_factors:
             rho = factor * max(scale, 1.0)
             values.update(rho=rho, **_relaxed_row(values, optimum * (1.0 + relax)
                                                   + opts.lmi_margin, scale))
             try:
-                st2, it2, ts2, _ = _solve_with_retries(
-                    cond, values, dataclasses.replace(
-                        opts, solver_tol=max(tol_used, opts.condition_tol),
-                        gap_tol=opts.condition_gap_tol), "conditioning")
+                st2, it2, ts2, _ = _solve_with_retries(cond, values, cond_opts, "conditioning")
             except SynthesisError as exc:
                 attempts.append(f"conditioning at relax {relax:g}, rho {rho:.3g}: {exc.status}")
                 continue
@@ -977,11 +1146,53 @@ def _candidates(sol, status, base, values, optimum, opts, tol_used, diag, attemp
                                 f"{margin:.3g} <= 0")
                 yield relax, None, st2, it2, ts2
                 continue
-            diag.update(relax_used=relax, rho=float(rho), conditioning_margin=margin)
+            diag.update(relax_used=relax, rho=float(rho), conditioning_margin=margin,
+                        conditioning="X and Y")
             yield relax, cond.values(), st2, it2, ts2
         if k == 0:
-            diag.update(relax_used=0.0, rho=None, conditioning_margin=None)
+            diag.update(relax_used=0.0, rho=None, conditioning_margin=None, conditioning=None)
             yield 0.0, sol, status, 0, 0.0
+
+
+def _fixed_x_candidate(sol, base, values, optimum, scale, settings, diag, attempts):
+    """The conditioning stage with X, Nh fixed (:class:`_FixedXProblem`), tried first.
+
+    Only for Kh-eliminated structures without a variable radius; relax = ``opts.relax`` and
+    rho = the first of ``opts.rho_factors``, solved once (no retries) at the tolerances of
+    the conditioning stage. ``settings`` = (options, conditioning options, X-side margin).
+    Yields nothing if it does not apply and (relax, None, ...) if it gives no usable point;
+    the stage over X and Y follows either way.
+    """
+    opts, cond_opts, eps_x = settings
+    s = _Structure(conditioning=True, **base)
+    if not (opts.condition_fixed_x and s.eliminate_kh and s.nz2):
+        return
+    fixed_values, fixed = _fixed_x_values(values, sol)
+    if fixed_values is None:
+        return
+    prob = _compiled_fixed_x(s)
+    relax = opts.relax
+    rho = opts.rho_factors[0] * max(float(np.trace(sol["Y"])), 1.0)
+    vals = dict(values, rho=rho, **fixed_values,
+                **_relaxed_row(values, optimum * (1.0 + relax) + opts.lmi_margin, scale))
+    vals.update(eps=cond_opts.lmi_margin, eps_x=eps_x)
+    label = f"fixed-X conditioning at relax {relax:g}, rho {rho:.3g}"
+    st, it, ts = "solver_error", 0, 0.0
+    try:   # one solve, no retries: the stage over X and Y is the fallback
+        st, it, ts = prob.solve(vals, cond_opts)
+        _status_check(st, cond_opts, "fixed-X conditioning")
+    except SynthesisError as exc:
+        attempts.append(f"{label}: {exc.status}")
+        yield relax, None, exc.status, it, ts
+        return
+    margin = float(prob.v["t"].value)
+    if not margin > 0:
+        attempts.append(f"{label}: margin {margin:.3g} <= 0")
+        yield relax, None, st, it, ts
+        return
+    diag.update(relax_used=relax, rho=float(rho), conditioning_margin=margin,
+                conditioning="fixed X")
+    yield relax, prob.values(sol, fixed), st, it, ts
 
 
 def _relaxed_row(values: dict, obj_max: float, scale: float) -> dict[str, float]:

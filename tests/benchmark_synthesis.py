@@ -86,7 +86,8 @@ def main() -> None:
             st.append(d.solve_time)
             wt.append(d.wall_time)
         print(f"{name:28s} median solve_time {np.median(st):.3f} s, median wall_time "
-              f"{np.median(wt):.3f} s ({RUNS} runs; first wall {wt[0]:.3f} s); {d.summary()}")
+              f"{np.median(wt):.3f} s ({RUNS} runs; first wall {wt[0]:.3f} s); {d.summary()}; "
+              f"conditioning {d.diagnostics.get('conditioning')}")
 
     synthesis._PROBE_CACHE.clear()
     t0 = time.perf_counter()

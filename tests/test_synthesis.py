@@ -379,7 +379,10 @@ def test_beam_mixed_limit_h2(gp, beam_h2):
     (lambda gp, beam_hinf: beam_hinf, (1.0, 0.0)),
     (lambda gp, beam_hinf: h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, nz2=gp.nz2, weights=(0.6, 0.4),
                                          h2_strictly_proper=True), (0.6, 0.4)),
-], ids=["sgc_hinf", "sgc_mixed", "beam_hinf", "beam_mixed"])
+    (lambda gp, beam_hinf: h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, nz2=gp.nz2, weights=(0.6, 0.4),
+                                         h2_strictly_proper=True, condition_fixed_x=False),
+     (0.6, 0.4)),
+], ids=["sgc_hinf", "sgc_mixed", "beam_hinf", "beam_mixed", "beam_mixed_x_and_y"])
 def test_conditioning_stays_within_relaxation(gp, beam_hinf, design, weights):
     """The conditioning point's certified objective alpha1 g1b^2 + alpha2 g2b^2 is at most
     (1 + relax) times the optimum, as documented. Before the relaxed row was scaled, the
@@ -391,6 +394,69 @@ def test_conditioning_stays_within_relaxation(gp, beam_hinf, design, weights):
     objective = weights[0] * d.gamma1_bound ** 2 + weights[1] * (d.gamma2_bound or 0.0) ** 2
     upper = dg["optimum"] * (1 + dg["relax_used"]) * (1 + 1e-4)
     assert dg["optimum"] * (1 - 1e-4) <= objective <= upper
+
+
+def test_fixed_x_chord_bound():
+    """Closed form behind the fixed-X margin: on 0 <= t <= t0 the chord bounds
+    (Xf - t I)^-1 from above, so Y - Xf^-1 - t (I + K) >= 0 certifies [[Y, I], [I, Xf]] >= t I."""
+    rng = np.random.default_rng(3)
+    M = rng.standard_normal((6, 6))
+    Xf = M @ M.T + 0.05 * np.eye(6)
+    fixed, _ = syn._fixed_x_values(dict(A=np.eye(6), B1=np.ones((6, 1)), B2=np.ones((6, 1)),
+                                        C2=np.ones((1, 6)), D21=np.ones((1, 1))),
+                                   dict(X=Xf, Nh=np.zeros((1, 1))))
+    t0, Xi, Kc = fixed["t0"], fixed["Xi"], fixed["Kc"]
+    assert t0 == pytest.approx(syn.FIXED_X_T0 * np.linalg.eigvalsh(Xf)[0])
+    for t in np.linspace(0.0, t0, 7):
+        gap = Xi + t * (Kc - np.eye(6)) - np.linalg.inv(Xf - t * np.eye(6))
+        assert np.linalg.eigvalsh(gap)[0] >= -1e-9 * np.linalg.norm(Xi)
+        Y = Xi + t * Kc                       # the smallest Y the certificate allows
+        Xb = np.block([[Y, np.eye(6)], [np.eye(6), Xf]])
+        assert np.linalg.eigvalsh(Xb)[0] >= t * (1 - 1e-9) - 1e-12
+
+
+@pytest.mark.parametrize("design", [
+    lambda gp: h2syn_lmi(SGC_H2, 1, 1),
+    lambda gp: h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(0.5, 0.5)),
+    lambda gp: h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, nz2=gp.nz2, weights=(0.6, 0.4),
+                             h2_strictly_proper=True),
+], ids=["sgc_h2", "sgc_mixed", "beam_mixed"])
+def test_fixed_x_stage_margin_is_certified(gp, design):
+    """Designs with an H2 channel come out of the fixed-X conditioning stage, and its margin t
+    is a true lower bound on the smallest eigenvalue of [[Y, I], [I, X]] at the returned point
+    (the engine's X, Y are read through a spy on _finish)."""
+    seen = {}
+    finish = syn._finish
+
+    def spy(P, pl, spec, sol, status, opts, diag):
+        seen["sol"] = sol
+        return finish(P, pl, spec, sol, status, opts, diag)
+
+    syn._finish = spy
+    try:
+        d = design(gp)
+    finally:
+        syn._finish = finish
+    dg = d.diagnostics
+    assert dg["conditioning"] == "fixed X" and dg["attempts"] == []
+    X, Y = seen["sol"]["X"], seen["sol"]["Y"]
+    n = X.shape[0]
+    lmin = np.linalg.eigvalsh(np.block([[Y, np.eye(n)], [np.eye(n), X]]))[0]
+    assert 0 < dg["conditioning_margin"] <= lmin * (1 + 1e-6)
+
+
+def test_fixed_x_stage_falls_back_to_x_and_y(gp, monkeypatch):
+    """A failed fixed-X stage is recorded and the stage over X and Y gives the design."""
+    def fail(self, values, opts):
+        raise syn.SolverError("forced", status="forced_failure")
+
+    monkeypatch.setattr(syn._FixedXProblem, "solve", fail)
+    d = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(0.5, 0.5))
+    assert d.diagnostics["conditioning"] == "X and Y"
+    assert any("fixed-X" in a and "forced_failure" in a for a in d.diagnostics["attempts"])
+    ref = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(0.5, 0.5), condition_fixed_x=False)
+    assert d.gamma1_bound == pytest.approx(ref.gamma1_bound, rel=1e-9)
+    assert d.gamma2_bound == pytest.approx(ref.gamma2_bound, rel=1e-9)
 
 
 def test_beam_shared_probe(gp):
