@@ -45,7 +45,7 @@ MIXED_WEIGHTS: tuple[float, float] = (reference.get("mixed.alpha1").value,
                                       reference.get("mixed.alpha2").value)
 
 #: Default search grid: 2 x 2 x 2 = 8 readings (with the 3 one-at-a-time readings of
-#: notebook 07: 26 s on 2 processes, each reading 3 designs of 1-5 s). m takes the default
+#: notebook 07: 24 s on 2 processes, each reading 3 designs of 1-5 s). m takes the default
 #: and the top of Table 1's payload range (m = 0 is a one-at-a-time variation); z_s_error
 #: and inputs are the two ambiguities of Fig. 2 / eq. (19)-(22) that change the norms most.
 #: char_eq is left to WIDE_GRID.
@@ -54,7 +54,7 @@ DEFAULT_GRID: dict[str, list] = {
     "z_s_error": ["measured", "true"],
     "inputs": [("w_in", "n"), ("w_in",)],
 }
-#: Wider grid (36 readings; 122 s on 2 processes with the 3 one-at-a-time readings):
+#: Wider grid (36 readings; 99 s on 2 processes with the 3 one-at-a-time readings):
 #: adds d_out to the inputs and the printed characteristic equation.
 WIDE_GRID: dict[str, list] = {
     "m": [0.0, 0.25, 0.5],

@@ -485,12 +485,8 @@ class _Problem:
         if s.conditioning:
             goal = cp.Maximize(self.v["t"])
         else:
-            goal = cp.Minimize(self._level_cost("c"))
+            goal = cp.Minimize(_level_cost(self.p, self.v, "c"))
         self.problem = cp.Problem(goal, cons)
-
-    def _level_cost(self, prefix: str):
-        """``{prefix}_mu mu + {prefix}_nu nu`` over the levels this structure has (eq. 29/34)."""
-        return sum(self.p[f"{prefix}_{k}"] * self.v[k] for k in ("mu", "nu") if k in self.v)
 
     # -- affine pieces of the change of variables ------------------------------------------
     def _rows(self) -> dict[str, Any]:
@@ -528,7 +524,7 @@ class _Problem:
         eps = self.p["eps"]
         if r["He21"] is None:
             self.kh_blocks = (G1, G2, W)
-            blocks = [cp.bmat([[r["He11"], G1], [G1.T, W]]), cp.bmat([[r["He22"], G2], [G2.T, W]])]
+            blocks = _split_lmis(r["He11"], r["He22"], G1, G2, W)
         else:
             He = cp.bmat([[r["He11"], r["He21"].T], [r["He21"], r["He22"]]])
             blocks = [cp.bmat([[He, cp.vstack([G1, G2])], [cp.hstack([G1.T, G2.T]), W]])]
@@ -537,7 +533,7 @@ class _Problem:
     def _inf_blocks(self, r: dict):
         """(G1, G2, W) of the H-inf LMI [[He, Bb, Cb^T], [Bb^T, -I, Db^T], [Cb, Db, -mu I]]."""
         Cb1, Cb2, Db = self._channel("inf")
-        W = cp.bmat([[-np.eye(self.s.nw), Db.T], [Db, -self.v["mu"] * np.eye(self.s.nz_inf)]])
+        W = _hinf_w(self.s.nw, Db, self.v["mu"])
         return cp.hstack([r["Bb1"], Cb1.T]), cp.hstack([r["Bb2"], Cb2.T]), W
 
     def _constraints(self) -> list:
@@ -570,7 +566,7 @@ class _Problem:
             cons.append(v["mu"] <= p["mu_max"])
         if s.conditioning:
             # trace bounds: linear, and X, Y > 0 here, so they also bound X, Y <= rho I
-            cons += [self._level_cost("cw") <= p["obj_max"], cp.trace(X) <= p["rho"],
+            cons += [_level_cost(p, v, "cw") <= p["obj_max"], cp.trace(X) <= p["rho"],
                      cp.trace(Y) <= p["rho"]]
             if not t_own:
                 cons.append(Xb >> v["t"] * np.eye(2 * n))
@@ -599,6 +595,21 @@ class _Problem:
         eliminated LMIs hold; so the full LMI holds with this Kh.
         """
         return _central_kh(self.kh_blocks, np.asarray(self.kh_offset.value, dtype=float))
+
+
+def _level_cost(p: dict, v: dict, prefix: str):
+    """``{prefix}_mu mu + {prefix}_nu nu`` over the levels a problem has (eq. 29/34)."""
+    return sum(p[f"{prefix}_{k}"] * v[k] for k in ("mu", "nu") if k in v)
+
+
+def _hinf_w(nw: int, Db, mu):
+    """W = [[-I, Db^T], [Db, -mu I]], the level block of the H-inf LMI (eq. 32)."""
+    return cp.bmat([[-np.eye(nw), Db.T], [Db, -mu * np.eye(Db.shape[0])]])
+
+
+def _split_lmis(He11, He22, G1, G2, W) -> list:
+    """The two Kh-free LMIs [[He11, G1], [G1^T, W]] and [[He22, G2], [G2^T, W]] (left sides)."""
+    return [cp.bmat([[He11, G1], [G1.T, W]]), cp.bmat([[He22, G2], [G2.T, W]])]
 
 
 def _central_kh(blocks, offset: np.ndarray) -> np.ndarray:
@@ -669,8 +680,7 @@ class _FixedXProblem:
         out = []
         Bb2 = p["XB1"] + v["Lh"] @ p["D21"]
         if s.nz_inf:
-            Db = p["Db_inf"]
-            W = cp.bmat([[-np.eye(s.nw), Db.T], [Db, -v["mu"] * np.eye(s.nz_inf)]])
+            W = _hinf_w(s.nw, p["Db_inf"], v["mu"])
             Cb1 = p["C1_inf"] @ v["Y"] + p["D12_inf"] @ v["Mh"]
             out.append((cp.hstack([p["Bb1"], Cb1.T]), cp.hstack([Bb2, p["Cb2_inf"].T]), W))
         if s.nz2 and s.h2_lmi:
@@ -685,8 +695,8 @@ class _FixedXProblem:
         XA = p["XA"] + v["Lh"] @ p["C2"]
         cons = []
         for G1, G2, W in self._lmi_blocks():
-            for F, margin in ((cp.bmat([[AY + AY.T, G1], [G1.T, W]]), eps),
-                              (cp.bmat([[XA + XA.T, G2], [G2.T, W]]), p["eps_x"])):
+            for F, margin in zip(_split_lmis(AY + AY.T, XA + XA.T, G1, G2, W),
+                                 (eps, p["eps_x"])):
                 cons.append(_sym(F) << -margin * np.eye(F.shape[0]))
         if s.nz2:
             R = p["C1_2"] @ Y + p["D12_2"] @ v["Mh"] - p["Cb2Xi"]
@@ -695,9 +705,8 @@ class _FixedXProblem:
                      p["alpha"] * cp.trace(v["Qt"]) <= v["nu"]]
         if s.mu_cap:
             cons.append(v["mu"] <= p["mu_max"])
-        level = sum(p[f"cw_{k}"] * v[k] for k in ("mu", "nu") if k in v)
-        cons += [level <= p["obj_max"], cp.trace(Y) <= p["rho"], v["t"] <= p["t0"],
-                 _sym(Y - p["Xi"] - v["t"] * p["Kc"]) >> 0]
+        cons += [_level_cost(p, v, "cw") <= p["obj_max"], cp.trace(Y) <= p["rho"],
+                 v["t"] <= p["t0"], _sym(Y - p["Xi"] - v["t"] * p["Kc"]) >> 0]
         return cons
 
     def solve(self, values: dict[str, Any], opts: SynthesisOptions) -> tuple[str, int, float]:
@@ -729,14 +738,12 @@ def _fixed_x_values(values: dict, sol: dict[str, np.ndarray]) -> tuple[dict, dic
     K = (np.linalg.inv(Xf - t0 * np.eye(n)) - Xi) / t0
     out = dict(Bb1=B1 + B2 @ Nh @ D21, XA=Xf @ A, XB1=Xf @ B1, Xi=_sym(Xi),
                Kc=_sym(np.eye(n) + K), t0=t0)
-    for tag in ("inf", "2"):
-        if f"C1_{tag}" in values:
-            C1, D11, D12 = (values[f"{k}_{tag}"] for k in ("C1", "D11", "D12"))
-            out[f"Db_{tag}"] = D11 + D12 @ Nh @ D21
-            out[f"Cb2_{tag}"] = C1 + D12 @ Nh @ C2
-    if "Cb2_2" in out:
-        out["Cb2Xi"] = out["Cb2_2"] @ Xi
-        out["S2"] = _sym(out["Cb2Xi"] @ out["Cb2_2"].T)
+    for tag in ("inf", "2"):   # _plant_values gives both channels (empty rows if absent)
+        C1, D11, D12 = (values[f"{k}_{tag}"] for k in ("C1", "D11", "D12"))
+        out[f"Db_{tag}"] = D11 + D12 @ Nh @ D21
+        out[f"Cb2_{tag}"] = C1 + D12 @ Nh @ C2
+    out["Cb2Xi"] = out["Cb2_2"] @ Xi
+    out["S2"] = _sym(out["Cb2Xi"] @ out["Cb2_2"].T)
     return out, dict(X=Xf, Nh=Nh, kh_offset=(A + B2 @ Nh @ C2).T)
 
 
@@ -1127,9 +1134,8 @@ def _candidates(sol, status, base, values, optimum, opts, tol_used, diag, attemp
     scale = max(float(np.trace(sol[k])) for k in ("X", "Y"))
     cond_opts = dataclasses.replace(opts, solver_tol=max(tol_used, opts.condition_tol),
                                     gap_tol=opts.condition_gap_tol)
-    eps_x = dataclasses.replace(opts, solver_tol=tol_used).lmi_margin
-    yield from _fixed_x_candidate(sol, base, values, optimum, scale, (opts, cond_opts, eps_x),
-                                  diag, attempts)
+    yield from _fixed_x_candidate(cond.s, sol, values, optimum, scale, opts, tol_used,
+                                  cond_opts, diag, attempts)
     for k, relax in enumerate(ladder):
         for factor in opts.rho_factors:
             rho = factor * max(scale, 1.0)
@@ -1154,17 +1160,17 @@ def _candidates(sol, status, base, values, optimum, opts, tol_used, diag, attemp
             yield 0.0, sol, status, 0, 0.0
 
 
-def _fixed_x_candidate(sol, base, values, optimum, scale, settings, diag, attempts):
+def _fixed_x_candidate(s, sol, values, optimum, scale, opts, tol_used, cond_opts, diag,
+                       attempts):
     """The conditioning stage with X, Nh fixed (:class:`_FixedXProblem`), tried first.
 
     Only for Kh-eliminated structures without a variable radius; relax = ``opts.relax`` and
     rho = the first of ``opts.rho_factors``, solved once (no retries) at the tolerances of
-    the conditioning stage. ``settings`` = (options, conditioning options, X-side margin).
-    Yields nothing if it does not apply and (relax, None, ...) if it gives no usable point;
-    the stage over X and Y follows either way.
+    the conditioning stage (``cond_opts``); the X-side LMI keeps the margin of the optimum's
+    solve (at ``tol_used``). ``s`` is the conditioning structure. Yields nothing if it does
+    not apply and (relax, None, ...) if it gives no usable point; the stage over X and Y
+    follows either way.
     """
-    opts, cond_opts, eps_x = settings
-    s = _Structure(conditioning=True, **base)
     if not (opts.condition_fixed_x and s.eliminate_kh and s.nz2):
         return
     fixed_values, fixed = _fixed_x_values(values, sol)
@@ -1175,7 +1181,8 @@ def _fixed_x_candidate(sol, base, values, optimum, scale, settings, diag, attemp
     rho = opts.rho_factors[0] * max(float(np.trace(sol["Y"])), 1.0)
     vals = dict(values, rho=rho, **fixed_values,
                 **_relaxed_row(values, optimum * (1.0 + relax) + opts.lmi_margin, scale))
-    vals.update(eps=cond_opts.lmi_margin, eps_x=eps_x)
+    vals.update(eps=cond_opts.lmi_margin,
+                eps_x=dataclasses.replace(opts, solver_tol=tol_used).lmi_margin)
     label = f"fixed-X conditioning at relax {relax:g}, rho {rho:.3g}"
     st, it, ts = "solver_error", 0, 0.0
     try:   # one solve, no retries: the stage over X and Y is the fallback

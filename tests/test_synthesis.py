@@ -402,9 +402,12 @@ def test_fixed_x_chord_bound():
     rng = np.random.default_rng(3)
     M = rng.standard_normal((6, 6))
     Xf = M @ M.T + 0.05 * np.eye(6)
-    fixed, _ = syn._fixed_x_values(dict(A=np.eye(6), B1=np.ones((6, 1)), B2=np.ones((6, 1)),
-                                        C2=np.ones((1, 6)), D21=np.ones((1, 1))),
-                                   dict(X=Xf, Nh=np.zeros((1, 1))))
+    values = dict(A=np.eye(6), B1=np.ones((6, 1)), B2=np.ones((6, 1)), C2=np.ones((1, 6)),
+                  D21=np.ones((1, 1)))
+    for tag, nz in (("inf", 0), ("2", 1)):   # as _plant_values: both channels, rows or none
+        values.update({f"C1_{tag}": np.ones((nz, 6)), f"D11_{tag}": np.zeros((nz, 1)),
+                       f"D12_{tag}": np.ones((nz, 1))})
+    fixed, _ = syn._fixed_x_values(values, dict(X=Xf, Nh=np.zeros((1, 1))))
     t0, Xi, Kc = fixed["t0"], fixed["Xi"], fixed["Kc"]
     assert t0 == pytest.approx(syn.FIXED_X_T0 * np.linalg.eigvalsh(Xf)[0])
     for t in np.linspace(0.0, t0, 7):
