@@ -11,11 +11,26 @@ STAMP  := $(VENV)/.environment.lock.stamp
 # Subset of notebooks for `make reproduce`, by number prefix: make reproduce NB="02 03"
 NB     ?=
 
-.PHONY: help venv reproduce test lock
+# nbval's notebook runs write their figures and records here (never into figures/); the
+# stale check then compares them with the committed record.
+NBVAL_OUT := build/nbval
+# A second numerical environment (another OpenBLAS kernel that every CPU of the architecture
+# runs, numpy's SIMD dispatch reduced to its baseline, one thread): `make test-env2`.
+ARCH := $(shell uname -m)
+ifeq ($(ARCH),aarch64)
+ENV2 := OPENBLAS_CORETYPE=ARMV8 NPY_DISABLE_CPU_FEATURES="ASIMDHP ASIMDDP ASIMDFHM"
+else
+ENV2 := OPENBLAS_CORETYPE=Prescott NPY_DISABLE_CPU_FEATURES="X86_V3 X86_V4 AVX512_ICL AVX512_SPR"
+endif
+ENV2 += OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
+
+.PHONY: help venv reproduce test test-env2 lab lock
 
 help:
 	@echo "make reproduce [NB=02]  execute notebooks/[0-9][0-9]_*.ipynb in order (papermill), normalise metadata"
-	@echo "make test               pytest tests/ and nbval (--nbval-lax) on notebooks/"
+	@echo "make test               pytest tests/, nbval (--nbval-lax) on notebooks/, stale-record check"
+	@echo "make test-env2          make test under a second numerical environment (CI runs both)"
+	@echo "make lab                JupyterLab from the venv (notebook runs write to build/scratch/)"
 	@echo "make venv               build .venv from environment.lock (pip --require-hashes)"
 	@echo "make lock               regenerate environment.lock from requirements.in (needs uv)"
 
@@ -27,9 +42,10 @@ $(STAMP): environment.lock
 	  $(PYTHON) -m venv $(VENV); \
 	fi
 	$(PY) -m pip install --disable-pip-version-check --quiet --require-hashes --no-deps -r environment.lock
+	@# paperlib itself, editable (kernels are subprocesses: they import it from the venv);
+	@# its build backend is the lock's setuptools, so nothing is downloaded.
+	$(PY) -m pip install --disable-pip-version-check --quiet --no-deps --no-build-isolation -e .
 	$(PY) -m pip check --disable-pip-version-check
-	@# Kernels are subprocesses: make `paperlib` importable there through a .pth file.
-	@$(PY) -c 'import pathlib, sysconfig; p = pathlib.Path(sysconfig.get_paths()["purelib"], "paperlib-repo.pth"); p.write_text("$(CURDIR)\n"); print("wrote", p)'
 	@# Build matplotlib's font cache in .mplconfig/ now, not inside a notebook.
 	@$(PY) -c 'import paperlib.figures, matplotlib.font_manager'
 	@touch $(STAMP)
@@ -41,8 +57,17 @@ reproduce: $(STAMP)
 test: $(STAMP)
 	@rc=0; $(PY) -m pytest tests/ || rc=$$?; \
 	  if [ $$rc -eq 5 ]; then echo "pytest: no tests collected in tests/"; elif [ $$rc -ne 0 ]; then exit $$rc; fi
-	@rc=0; $(PY) -m pytest --nbval-lax --nbval-current-env notebooks/ || rc=$$?; \
+	@rm -rf $(NBVAL_OUT)
+	@rc=0; PAPERLIB_OUTPUT_DIR=$(NBVAL_OUT) $(PY) -m pytest --nbval-lax --nbval-current-env notebooks/ || rc=$$?; \
 	  if [ $$rc -eq 5 ]; then echo "pytest: no notebooks collected in notebooks/"; elif [ $$rc -ne 0 ]; then exit $$rc; fi
+	$(PY) -m paperlib.stale $(NBVAL_OUT)
+
+test-env2: $(STAMP)
+	@echo "second numerical environment: $(ENV2)"
+	$(ENV2) $(MAKE) --no-print-directory test
+
+lab: $(STAMP)
+	$(VENV)/bin/jupyter lab notebooks/
 
 lock:
 	uv pip compile requirements.in --generate-hashes --universal --python-version 3.11 -o environment.lock

@@ -1,9 +1,12 @@
 """Deterministic figure saving: the same figure gives the same bytes on every rerun.
 
 Every figure of the repository goes through :func:`save_figure`, which writes
-``figures/<name>.svg`` and ``figures/<name>.png`` (plus ``figures/<name>.csv`` or ``.json``
-with the data behind the figure when ``data`` is given). The output does not depend on the
-user's configuration or on the date:
+``<name>.svg`` and ``<name>.png`` (plus ``<name>.csv`` or ``.json`` with the data behind the
+figure when ``data`` is given) into the run's output folder,
+:func:`paperlib.paths.output_dir`: the git-ignored ``build/scratch/`` for every run except
+``make reproduce``, which stages its output and publishes it to ``figures/`` only when every
+notebook succeeded (:mod:`paperlib.reproduce`). The output does not depend on the user's
+configuration or on the date:
 
 - ``MPLCONFIGDIR`` is pointed at the repository-local, git-ignored ``.mplconfig/`` when this
   module is imported (import it *before* ``matplotlib``), so a user's ``matplotlibrc`` is not
@@ -15,8 +18,18 @@ user's configuration or on the date:
   are dropped; PNG: ``Software`` metadata is dropped (version independent), dpi is fixed;
 - files are rendered in memory and only rewritten when their bytes change.
 
-The figures folder is located from the package (``<repo>/figures``), never from the current
-directory, because notebook kernels run inside ``notebooks/``.
+**The precision rule.** The data behind a figure is stored with ``digits`` significant
+digits (:data:`DATA_DIGITS` = 6 unless the notebook states fewer for data that moves more
+between machines), and the figure is *drawn from the same rounded numbers*:
+:func:`rounded` rounds a table once, the notebook plots its columns, and
+:func:`save_figure` refuses data that is not already rounded to its ``digits``. So a file
+changes between two machines only when a stored digit does, and a stored digit is one the
+measured spread between machines leaves untouched (the spread table is in
+:mod:`paperlib.results`). Round-off differences below the stored digits (a different BLAS
+kernel, numpy's SIMD level) then change neither the data nor the drawing.
+
+Output paths come from :mod:`paperlib.paths`, never from the current directory, because
+notebook kernels run inside ``notebooks/``.
 """
 from __future__ import annotations
 
@@ -30,9 +43,8 @@ import sys
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
-REPO_ROOT: Path = Path(__file__).resolve().parent.parent
-#: Where :func:`save_figure` writes.
-FIGURES_DIR: Path = REPO_ROOT / "figures"
+from .paths import REPO_ROOT, output_dir  # noqa: E402
+
 #: Repository-local matplotlib configuration/cache folder (git-ignored).
 MPLCONFIG_DIR: Path = REPO_ROOT / ".mplconfig"
 
@@ -45,7 +57,12 @@ if "matplotlib" not in sys.modules:
 import matplotlib  # noqa: E402  (must follow the MPLCONFIGDIR setting above)
 import numpy as np  # noqa: E402
 
-__all__ = ["FIGURES_DIR", "STYLE", "DPI", "paper_style", "save_figure", "write_data"]
+__all__ = ["STYLE", "DPI", "DATA_DIGITS", "paper_style", "round_significant", "rounded", "save_figure",
+           "write_data"]
+
+#: Significant digits of stored figure data unless a notebook states fewer (the precision
+#: rule of the module docstring).
+DATA_DIGITS: int = 6
 
 #: Resolution of the PNG files [dots per inch].
 DPI: int = 150
@@ -128,9 +145,94 @@ def _check_name(name: str) -> None:
 
 
 def _write_if_changed(path: Path, payload: bytes) -> None:
+    """Write ``payload`` to ``path`` (creating its folder) unless the bytes are already there."""
     if path.exists() and path.read_bytes() == payload:
         return
-    path.write_bytes(payload)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_bytes(payload)
+    os.replace(tmp, path)
+
+
+def _check_digits(digits: object) -> int:
+    if isinstance(digits, bool) or not isinstance(digits, (int, np.integer)) or not 1 <= digits <= 17:
+        raise ValueError(f"digits = {digits!r} is out of range: allowed integer in [1, 17]")
+    return int(digits)
+
+
+def round_significant(values, digits: int = DATA_DIGITS) -> np.ndarray:
+    """``values`` rounded to ``digits`` significant digits (float array; inf/nan kept).
+
+    Examples
+    --------
+    >>> round_significant([0.123456789, 98765.4321, 0.0], 3).tolist()
+    [0.123, 98800.0, 0.0]
+    """
+    digits = _check_digits(digits)
+    arr = np.asarray(values, dtype=float)
+    flat = [float(f"{v:.{digits - 1}e}") if math.isfinite(v) else v for v in arr.ravel().tolist()]
+    return np.array(flat, dtype=float).reshape(arr.shape)
+
+
+def _round_value(value, digits: int):
+    if isinstance(value, Mapping):
+        return {k: _round_value(v, digits) for k, v in value.items()}
+    if isinstance(value, (str, bytes, bool)) or value is None:
+        return value
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(round_significant(value, digits))
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError):  # ragged
+        return [_round_value(v, digits) for v in value]
+    if arr.dtype.kind in "iub":
+        return arr
+    if arr.dtype.kind == "f":
+        return round_significant(arr, digits)
+    return [_round_value(v, digits) for v in value]
+
+
+def rounded(data: Mapping, digits: int = DATA_DIGITS) -> dict:
+    """The table ``data`` with every float rounded to ``digits`` significant digits.
+
+    Plot from the returned columns and pass the same mapping to :func:`save_figure`, so the
+    figure is drawn from exactly the stored numbers (the precision rule of this module).
+
+    Parameters
+    ----------
+    data : mapping
+        Columns (1-D arrays or lists), scalars or nested mappings.
+    digits : int
+        Significant digits, 1 to 17.
+
+    Returns
+    -------
+    dict
+        Same keys; float arrays become rounded numpy arrays, integer data is kept.
+
+    Raises
+    ------
+    TypeError
+        If ``data`` is not a mapping.
+    ValueError
+        If ``digits`` is out of range.
+
+    Examples
+    --------
+    >>> rounded({"x": [1.23456789, 2.0]}, 3)["x"].tolist()
+    [1.23, 2.0]
+    """
+    if not isinstance(data, Mapping):
+        raise TypeError(f"data must be a mapping, got {type(data).__name__}")
+    digits = _check_digits(digits)
+    return {str(k): _round_value(v, digits) for k, v in data.items()}
+
+
+def _is_rounded(data: Mapping, digits: int) -> bool:
+    again = _jsonable(rounded(data, digits))
+    return again == _jsonable(data)
 
 
 def _freeze_layout(fig, max_draws: int = 20) -> None:
@@ -210,18 +312,44 @@ def _jsonable(value):
     return [_jsonable(v) for v in arr.tolist()]
 
 
-def write_data(name: str, data: Mapping) -> Path:
-    """Write the data behind figure ``name`` and return the file path.
+def write_data(name: str, data: Mapping, digits: int = DATA_DIGITS) -> Path:
+    """Write the data behind figure ``name`` into the output folder; return the file path.
 
-    A mapping of equal-length 1-D real columns becomes ``figures/<name>.csv`` (header row of
-    the keys in the given order, values in shortest round-trip ``repr`` form, ``\\n`` line
-    ends); anything else (ragged columns, scalars, nested mappings) becomes
-    ``figures/<name>.json`` (sorted keys, indent 1). Both are deterministic.
+    A mapping of equal-length 1-D real columns becomes ``<name>.csv`` (header row of the keys
+    in the given order, values in shortest round-trip ``repr`` form, ``\\n`` line ends);
+    anything else (ragged columns, scalars, nested mappings) becomes ``<name>.json`` (sorted
+    keys, indent 1). Both are deterministic. The folder is
+    :func:`paperlib.paths.output_dir`.
+
+    Parameters
+    ----------
+    name : str
+        File stem (letters, digits, ``_``, ``-``, ``.``).
+    data : mapping
+        The numbers, already rounded with :func:`rounded` to ``digits``.
+    digits : int
+        Significant digits the data was rounded to.
+
+    Raises
+    ------
+    ValueError
+        If the name is not a plain stem, a column name holds a comma, quote or newline, or
+        the data is not rounded to ``digits`` significant digits.
+    TypeError
+        If ``data`` is not a mapping or holds complex numbers.
+
+    Examples
+    --------
+    >>> write_data("example", rounded({"x": [0.5, 0.25]}))  # doctest: +SKIP
     """
     _check_name(name)
     if not isinstance(data, Mapping):
         raise TypeError(f"data for figure {name!r} must be a mapping, got {type(data).__name__}")
-    FIGURES_DIR.mkdir(exist_ok=True)
+    digits = _check_digits(digits)
+    if not _is_rounded(data, digits):
+        raise ValueError(f"data for figure {name!r} is not rounded to {digits} significant "
+                         "digits: plot from paperlib.figures.rounded(data, digits) and save that")
+    out = output_dir()
     cols = _columns(data)
     if cols is not None:
         for key, _ in cols:
@@ -229,42 +357,66 @@ def write_data(name: str, data: Mapping) -> Path:
                 raise ValueError(f"column name {key!r} contains a comma, quote or newline")
         lines = [",".join(k for k, _ in cols)]
         lines += [",".join(_fmt(c[i]) for _, c in cols) for i in range(cols[0][1].size)]
-        path = FIGURES_DIR / f"{name}.csv"
+        path = out / f"{name}.csv"
         payload = ("\n".join(lines) + "\n").encode()
     else:
-        path = FIGURES_DIR / f"{name}.json"
+        path = out / f"{name}.json"
         payload = (json.dumps(_jsonable(data), indent=1, sort_keys=True, allow_nan=False)
                    + "\n").encode()
     _write_if_changed(path, payload)
     return path
 
 
-def save_figure(fig, name: str, data: Mapping | None = None) -> None:
-    """Save ``fig`` as ``figures/<name>.svg`` and ``figures/<name>.png`` (byte-identical reruns).
+def save_figure(fig, name: str, data: Mapping | None = None, digits: int = DATA_DIGITS) -> None:
+    """Save ``fig`` as ``<name>.svg`` and ``<name>.png`` in the output folder (byte-stable).
 
     Parameters
     ----------
     fig : matplotlib.figure.Figure
-        The figure (create it inside :func:`paper_style` for a fixed look).
+        The figure (create it inside :func:`paper_style` for a fixed look), drawn from
+        ``data``.
     name : str
         File stem, e.g. ``"02_weights_magnitude"``; no folder, no extension.
     data : mapping, optional
-        The numbers behind the figure, written by :func:`write_data` (CSV for equal-length
-        1-D columns, JSON otherwise).
-
-    The figure's layout engine (constrained layout of :data:`STYLE`) is run to convergence and
-    then switched off, so saving the same figure twice gives the same bytes.
+        The numbers behind the figure, as returned by :func:`rounded` with the same
+        ``digits``; written by :func:`write_data`.
+    digits : int
+        Significant digits of ``data`` (:data:`DATA_DIGITS` unless the notebook states fewer).
 
     Returns
     -------
     None
         Deliberately: a returned path would print a machine-specific location in notebooks.
+
+    Raises
+    ------
+    ValueError
+        If the name is not a plain file stem or ``data`` is not rounded to ``digits``
+        (checked before anything is written).
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> with paper_style():                                      # doctest: +SKIP
+    ...     data = rounded({"x": [0.0, 1.0], "y": [0.0, 2.0]})
+    ...     fig, ax = plt.subplots(); _ = ax.plot(data["x"], data["y"])
+    ...     save_figure(fig, "example", data=data)
+
+    The figure's layout engine (constrained layout of :data:`STYLE`) is run to convergence and
+    then switched off, so saving the same figure twice gives the same bytes. The folder is
+    :func:`paperlib.paths.output_dir` (never ``figures/`` outside ``make reproduce``).
     """
     _check_name(name)
-    FIGURES_DIR.mkdir(exist_ok=True)
+    digits = _check_digits(digits)
+    if data is not None and not isinstance(data, Mapping):
+        raise TypeError(f"data for figure {name!r} must be a mapping, got {type(data).__name__}")
+    if data is not None and not _is_rounded(data, digits):
+        raise ValueError(f"data for figure {name!r} is not rounded to {digits} significant "
+                         "digits: plot from paperlib.figures.rounded(data, digits) and save that")
     _freeze_layout(fig)
+    out = output_dir()
     for fmt in ("svg", "png"):
-        _write_if_changed(FIGURES_DIR / f"{name}.{fmt}", _render(fig, fmt))
+        _write_if_changed(out / f"{name}.{fmt}", _render(fig, fmt))
     if data is not None:
-        write_data(name, data)
+        write_data(name, data, digits)
     return None

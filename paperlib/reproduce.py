@@ -8,12 +8,18 @@ Usage (from the repository root, inside the venv)::
     make reproduce NB=02                    # the same through make
 
 Each notebook is executed with the ``python3`` kernel (the venv's interpreter: jupyter_client
-substitutes ``sys.executable``), working directory ``notebooks/``, no parameters injected. The
-result is written to a temporary file in ``build/tmp/``; only after a successful run is the
-notebook replaced (so a failed run leaves the committed notebook untouched and keeps the
-failed copy in ``build/failed/`` for inspection). Then :func:`normalise_notebook` removes the
-volatile metadata that papermill and nbclient add, so that two runs give byte-identical files
-and ``git status`` stays clean.
+substitutes ``sys.executable``), working directory ``notebooks/``, no parameters injected.
+
+**The run is staged, then published at once.** Notebooks are executed into
+``build/reproduce/notebooks/`` and write their figures, figure data and ``results.json``
+into ``build/reproduce/figures/`` (the kernels get :data:`paperlib.paths.OUTPUT_ENV`). A full
+run starts that folder empty, so every published number is computed in this run; a subset
+(``NB=02``) starts it as a copy of the committed ``figures/``. Only when every selected
+notebook succeeded are the notebooks, ``figures/`` and the README's paper-vs-ours table
+replaced, in one step with SIGINT and SIGTERM held back: a failed or interrupted run leaves
+every committed file untouched (the failed notebook is kept in ``build/failed/``). Then
+:func:`normalise_notebook` has removed the volatile metadata that papermill and nbclient add,
+so that two runs give byte-identical files and ``git status`` stays clean.
 
 ``MPLBACKEND`` and ``PYTHONWARNINGS`` are removed from the kernels' environment (the first
 hides inline figures, the second can kill kernels); ``MPLCONFIGDIR`` is set to the repository's
@@ -23,18 +29,18 @@ font cache" message lands in a notebook.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import shutil
+import signal
 import sys
-import tempfile
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
-REPO_ROOT: Path = Path(__file__).resolve().parent.parent
-NOTEBOOKS_DIR: Path = REPO_ROOT / "notebooks"
-FAILED_DIR: Path = REPO_ROOT / "build" / "failed"
-TMP_DIR: Path = REPO_ROOT / "build" / "tmp"
+from .paths import BUILD_DIR, FIGURES_DIR, NOTEBOOKS_DIR, OUTPUT_ENV, README_PATH, REPO_ROOT
+
 KERNEL_NAME = "python3"
 PATTERN = "[0-9][0-9]_*.ipynb"
 
@@ -133,37 +139,177 @@ def kernel_python() -> str:
     return sys.executable if argv and argv[0] in ("python", "python3", "{python}") else argv[0]
 
 
-def run_notebook(path: Path) -> float:
-    """Execute ``path`` in place with papermill, normalise it, return the wall time [s]."""
+@dataclass(frozen=True)
+class Layout:
+    """The folders one reproduce run reads and writes (the repository's by default)."""
+
+    notebooks: Path = NOTEBOOKS_DIR
+    figures: Path = FIGURES_DIR
+    readme: Path = README_PATH
+    build: Path = BUILD_DIR
+
+    @property
+    def stage(self) -> Path:
+        """Staging folder of the run (``build/reproduce``)."""
+        return self.build / "reproduce"
+
+    @property
+    def failed(self) -> Path:
+        """Where the partial copy of a failed notebook is kept."""
+        return self.build / "failed"
+
+
+def run_notebook(path: Path, out: Path, failed_dir: Path) -> float:
+    """Execute ``path`` with papermill into ``out``, normalise it, return the wall time [s].
+
+    The committed notebook is not touched. On failure the partial copy is moved to
+    ``failed_dir`` and the exception re-raised.
+    """
     import papermill
 
-    path = Path(path)
-    TMP_DIR.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f"{path.stem}.", suffix=".ipynb", dir=TMP_DIR)
-    os.close(fd)
-    tmp = Path(tmp_name)
+    path, out = Path(path), Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     try:
         papermill.execute_notebook(
-            str(path), str(tmp), kernel_name=KERNEL_NAME, cwd=str(path.parent),
+            str(path), str(out), kernel_name=KERNEL_NAME, cwd=str(path.parent),
             progress_bar=False, log_output=False, report_mode=False,
         )
     except BaseException:
-        if tmp.exists() and tmp.stat().st_size:
-            FAILED_DIR.mkdir(parents=True, exist_ok=True)
-            failed = FAILED_DIR / path.name
-            shutil.move(str(tmp), failed)
+        if out.exists() and out.stat().st_size:
+            failed_dir.mkdir(parents=True, exist_ok=True)
+            failed = failed_dir / path.name
+            shutil.move(str(out), failed)
             normalise_notebook(failed)
-            print(f"  failed copy kept in {failed.relative_to(REPO_ROOT)}", flush=True)
-        tmp.unlink(missing_ok=True)
+            print(f"  failed copy kept in {_shown(failed)}", flush=True)
+        out.unlink(missing_ok=True)
         raise
     elapsed = time.perf_counter() - start
-    normalise_notebook(tmp)
-    payload = tmp.read_bytes()
-    if not path.exists() or path.read_bytes() != payload:
-        path.write_bytes(payload)  # keeps the file's mode and inode
-    tmp.unlink()
+    normalise_notebook(out)
     return elapsed
+
+
+def _shown(path: Path) -> str:
+    try:
+        return str(path.relative_to(REPO_ROOT))
+    except ValueError:
+        return str(path)
+
+
+def _replace_bytes(target: Path, payload: bytes) -> bool:
+    """Replace ``target`` by ``payload`` through a temporary file and a rename."""
+    if target.exists() and target.read_bytes() == payload:
+        return False
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_name(f".{target.name}.tmp")
+    tmp.write_bytes(payload)
+    os.replace(tmp, target)
+    return True
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back (delivered on exit) so a publish cannot be cut short."""
+    held = {signal.SIGINT, signal.SIGTERM}
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def prepare_stage(layout: Layout, full: bool) -> None:
+    """Empty the staging folder; for a subset run, seed its figures with the committed ones."""
+    shutil.rmtree(layout.stage, ignore_errors=True)
+    (layout.stage / "notebooks").mkdir(parents=True)
+    if full or not layout.figures.is_dir():
+        (layout.stage / "figures").mkdir()
+    else:
+        shutil.copytree(layout.figures, layout.stage / "figures")
+
+
+def publish(layout: Layout, notebooks: Sequence[Path]) -> list[str]:
+    """Replace the notebooks, ``figures/`` and the README table by the staged run.
+
+    Everything is computed and checked first (the README's markers included), then written
+    with signals held; ``figures/`` ends up holding exactly the staged files. Returns the
+    changed paths.
+
+    Raises
+    ------
+    ValueError
+        If the README lacks its table markers (nothing is written).
+    """
+    from .results import RESULTS_NAME, readme_text
+
+    staged_figures = layout.stage / "figures"
+    writes: dict[Path, bytes] = {nb: (layout.stage / "notebooks" / nb.name).read_bytes()
+                                 for nb in notebooks}
+    writes.update({layout.figures / f.name: f.read_bytes()
+                   for f in sorted(staged_figures.iterdir()) if f.is_file()})
+    results = staged_figures / RESULTS_NAME
+    if results.exists():
+        import json
+
+        text = layout.readme.read_text()
+        writes[layout.readme] = readme_text(text, json.loads(results.read_text())).encode()
+    removals = [f for f in sorted(layout.figures.glob("*"))
+                if f.is_file() and f not in writes] if layout.figures.is_dir() else []
+    changed = []
+    with _signals_held():
+        for target, payload in writes.items():
+            if _replace_bytes(target, payload):
+                changed.append(_shown(target))
+        for f in removals:
+            f.unlink()
+            changed.append(_shown(f) + " (removed)")
+    shutil.rmtree(layout.stage, ignore_errors=True)
+    return changed
+
+
+def reproduce(notebooks: Sequence[Path], layout: Layout = Layout(), full: bool = True) -> int:
+    """Run ``notebooks`` into the staging folder and publish them if all succeed.
+
+    Parameters
+    ----------
+    notebooks : sequence of pathlib.Path
+        The notebooks to run, in order.
+    layout : Layout
+        Folders to read and write (the repository's by default).
+    full : bool
+        Every notebook is selected: the staged figures start empty and ``figures/`` ends up
+        holding exactly this run's output.
+
+    Returns
+    -------
+    int
+        0 on success, 1 if a notebook failed (nothing published).
+
+    Examples
+    --------
+    >>> reproduce(discover(["02"]), full=False)  # doctest: +SKIP
+    0
+    """
+    prepare_stage(layout, full)
+    os.environ[OUTPUT_ENV] = str(layout.stage / "figures")
+    total = time.perf_counter()
+    for i, nb in enumerate(notebooks, 1):
+        rel = _shown(nb)
+        print(f"[{i}/{len(notebooks)}] running {rel} ...", flush=True)
+        try:
+            elapsed = run_notebook(nb, layout.stage / "notebooks" / nb.name, layout.failed)
+        except Exception as exc:  # papermill.PapermillExecutionError and kernel failures
+            print(f"[{i}/{len(notebooks)}] FAILED {rel}: {type(exc).__name__}: "
+                  f"{str(exc).strip().splitlines()[-1] if str(exc).strip() else ''}",
+                  file=sys.stderr, flush=True)
+            print("nothing published: the committed notebooks, figures/ and README are "
+                  "unchanged", file=sys.stderr, flush=True)
+            return 1
+        print(f"[{i}/{len(notebooks)}] done    {rel} in {elapsed:.1f} s", flush=True)
+    print(f"all {len(notebooks)} notebook(s) in {time.perf_counter() - total:.1f} s")
+    changed = publish(layout, notebooks)
+    print(f"published: {len(changed)} file(s) changed" + "".join(f"\n  {c}" for c in changed))
+    return 0
 
 
 def main(argv: Iterable[str] | None = None) -> int:
@@ -185,38 +331,19 @@ def main(argv: Iterable[str] | None = None) -> int:
         return 0
     if args.list:
         for nb in notebooks:
-            print(nb.relative_to(REPO_ROOT))
+            print(_shown(nb))
         return 0
     if args.normalise_only:
         for nb in notebooks:
             state = "normalised" if normalise_notebook(nb) else "unchanged"
-            print(f"{nb.relative_to(REPO_ROOT)}: {state}")
+            print(f"{_shown(nb)}: {state}")
         return 0
 
     removed = prepare_environment()
     if removed:
         print(f"not passed to kernels: {', '.join(removed)}")
     print(f"kernel {KERNEL_NAME}: {kernel_python()}")
-    total = time.perf_counter()
-    times: list[tuple[Path, float]] = []
-    for i, nb in enumerate(notebooks, 1):
-        rel = nb.relative_to(REPO_ROOT)
-        print(f"[{i}/{len(notebooks)}] running {rel} ...", flush=True)
-        try:
-            elapsed = run_notebook(nb)
-        except Exception as exc:  # papermill.PapermillExecutionError and kernel failures
-            print(f"[{i}/{len(notebooks)}] FAILED {rel}: {type(exc).__name__}: "
-                  f"{str(exc).strip().splitlines()[-1] if str(exc).strip() else ''}",
-                  file=sys.stderr, flush=True)
-            return 1
-        times.append((rel, elapsed))
-        print(f"[{i}/{len(notebooks)}] done    {rel} in {elapsed:.1f} s", flush=True)
-    print(f"all {len(times)} notebook(s) in {time.perf_counter() - total:.1f} s")
-    from .results import RESULTS_PATH, update_readme
-    if RESULTS_PATH.exists():
-        state = "updated" if update_readme() else "unchanged"
-        print(f"README paper-vs-ours table {state} from {RESULTS_PATH.relative_to(REPO_ROOT)}")
-    return 0
+    return reproduce(notebooks, full=not args.notebooks)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""``figures/results.json``: the machine-readable paper-vs-ours record written by the notebooks.
+"""``results.json``: the machine-readable paper-vs-ours record written by the notebooks.
 
 Shape (issue 4)::
 
@@ -6,8 +6,18 @@ Shape (issue 4)::
      "quantities": {NAME: {"paper": float, "ours": float, "bound": float|None,
                            "achieved": float|None, "notebook": str}}}
 
-Each notebook records the quantities it computes with :func:`record`; the file is merged, not
-overwritten, and written with sorted keys and rounded floats so reruns are byte-identical.
+Each notebook records the quantities it computes with :func:`record` into the run's output
+folder (:func:`paperlib.paths.output_dir`: scratch, or the staging folder of ``make
+reproduce``, which publishes it as ``figures/results.json``); the file is merged, not
+overwritten, and written with sorted keys.
+
+**Digits.** Every number is stored, and shown in the README, with the significant digits
+that its measured spread between numerical environments supports (:data:`SPREAD`,
+:func:`digits`): the last stored digit is at least ten times the spread. The spread is
+measured by ``tests/benchmark_spread.py`` (default environment against OpenBLAS's Prescott
+kernel with numpy's SIMD dispatch reduced to its baseline and one thread). Until the engine
+converges to a well-determined optimum, some quantities keep only one or two digits; that is
+the honest precision of this engine, not a formatting choice.
 """
 from __future__ import annotations
 
@@ -16,23 +26,92 @@ import math
 from pathlib import Path
 from typing import Any
 
+from .paths import README_PATH, committed_results, output_dir
 from .reference import get
 
-RESULTS_PATH = Path(__file__).resolve().parent.parent / "figures" / "results.json"
-DIGITS = 6   # significant digits stored (far coarser than run-to-run solver noise)
+RESULTS_NAME = "results.json"
+
+#: Largest relative spread of each recorded quantity (over its bound and achieved value)
+#: between numerical environments, measured by ``tests/benchmark_spread.py`` on the engine of
+#: 1a35b60 (default kernel against OPENBLAS_CORETYPE=Prescott, NPY_DISABLE_CPU_FEATURES to
+#: numpy's baseline, one thread), widened to the values reported in the engine issue for a
+#: third machine (mixed.gamma2 bound 0.180161-0.180484, mixed.index 0.026850-0.026886).
+#: scaled.alpha is a grid value (step 0.1).
+SPREAD: dict[str, float] = {
+    "hinf_alone.gamma1": 6.1e-5,
+    "h2_alone.gamma2": 8.4e-4,
+    "mixed.gamma1": 7.0e-5,
+    "mixed.gamma2": 1.8e-3,
+    "mixed.index": 1.4e-3,
+    "scaled.alpha": 0.05,
+    "scaled.gamma1": 9.7e-4,
+    "scaled.gamma2": 1.6e-3,
+    "scaled.index": 2.3e-3,
+}
+#: Spread assumed for a quantity not in :data:`SPREAD` (three digits).
+DEFAULT_SPREAD = 1e-4
+#: The last stored digit is at least this many times the spread.
+SPREAD_MARGIN = 10.0
 
 
-def _round(x: float | None) -> float | None:
+def digits(name: str) -> int:
+    """Significant digits stored for quantity ``name``: the last digit >= 10 x its spread.
+
+    A value with d significant digits is resolved to at worst 10^-d relative (leading digit
+    9), so d = floor(-log10(SPREAD_MARGIN x spread)), at least 1.
+
+    Examples
+    --------
+    >>> digits("hinf_alone.gamma1"), digits("scaled.alpha")
+    (3, 1)
+    """
+    spread = SPREAD.get(name, DEFAULT_SPREAD)
+    return max(1, math.floor(-math.log10(SPREAD_MARGIN * spread)))
+
+
+#: Significant digits of the stored relative deviation from the paper.
+DEVIATION_DIGITS = 2
+
+
+def deviation(name: str, ours: float) -> float:
+    """(ours - paper) / |paper| from the unrounded value, to :data:`DEVIATION_DIGITS` digits.
+
+    Its relative spread is that of ``ours`` times ours / |ours - paper|, below 1e-2 for
+    every table quantity (deviations of 14-65 %), so two digits hold.
+
+    Examples
+    --------
+    >>> deviation("mixed.gamma1", 0.151965)
+    -0.37
+    """
+    paper = get(name).value
+    return float(f"{(float(ours) - paper) / abs(paper):.{DEVIATION_DIGITS - 1}e}")
+
+
+def _round(x: float | None, name: str) -> float | None:
     if x is None:
         return None
     x = float(x)
     if not math.isfinite(x):
-        raise ValueError(f"results.json cannot store a non-finite number ({x})")
-    return float(f"{x:.{DIGITS}g}")
+        raise ValueError(f"results.json cannot store a non-finite number ({x}) for {name}")
+    return float(f"{x:.{digits(name) - 1}e}")
 
 
-def load(path: Path = RESULTS_PATH) -> dict[str, Any]:
-    """The current record (empty skeleton if the file does not exist)."""
+def results_path() -> Path:
+    """``results.json`` of this run's output folder (:func:`paperlib.paths.output_dir`)."""
+    return output_dir() / RESULTS_NAME
+
+
+def load(path: Path | None = None) -> dict[str, Any]:
+    """The record: this run's (output folder) if it has one, else the committed one.
+
+    Parameters
+    ----------
+    path : pathlib.Path, optional
+        Read exactly this file instead (empty skeleton if it does not exist).
+    """
+    if path is None:
+        path = results_path() if results_path().exists() else committed_results()
     if path.exists():
         return json.loads(path.read_text())
     return {"reading": {}, "quantities": {}}
@@ -42,11 +121,13 @@ def _write(data: dict[str, Any], path: Path) -> None:
     text = json.dumps(data, indent=2, sort_keys=True) + "\n"
     if not path.exists() or path.read_text() != text:
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text)
+        tmp = path.with_name(f".{path.name}.tmp")
+        tmp.write_text(text)
+        tmp.replace(path)
 
 
 def record(name: str, ours: float, bound: float | None = None, achieved: float | None = None,
-           notebook: str = "", path: Path = RESULTS_PATH) -> None:
+           notebook: str = "", path: Path | None = None) -> None:
     """Store one quantity next to the paper's number (taken from :mod:`paperlib.reference`).
 
     Parameters
@@ -59,16 +140,33 @@ def record(name: str, ours: float, bound: float | None = None, achieved: float |
         LMI bound and independently computed achieved value, where they apply.
     notebook : str
         Notebook that computed it.
+    path : pathlib.Path, optional
+        File to merge into; default :func:`results_path` (this run's output folder).
+
+    Raises
+    ------
+    KeyError
+        If ``name`` is not in :mod:`paperlib.reference`.
+    ValueError
+        If a value is not finite (nothing is written).
+
+    Examples
+    --------
+    >>> record("mixed.gamma1", 0.152, bound=0.152, achieved=0.129)  # doctest: +SKIP
     """
+    path = results_path() if path is None else path
+    paper = get(name).value
+    row = {"paper": paper, "ours": _round(ours, name), "bound": _round(bound, name),
+           "achieved": _round(achieved, name), "digits": digits(name), "notebook": notebook,
+           "deviation": deviation(name, ours)}
     data = load(path)
-    data["quantities"][name] = {"paper": _round(get(name).value), "ours": _round(ours),
-                                "bound": _round(bound), "achieved": _round(achieved),
-                                "notebook": notebook}
+    data["quantities"][name] = row
     _write(data, path)
 
 
-def record_reading(reading: dict[str, Any], path: Path = RESULTS_PATH) -> None:
-    """Store the default reading's options (``Reading.describe()``)."""
+def record_reading(reading: dict[str, Any], path: Path | None = None) -> None:
+    """Store the default reading's options (``Reading.describe()``) in this run's record."""
+    path = results_path() if path is None else path
     data = load(path)
     data["reading"] = reading
     _write(data, path)
@@ -82,19 +180,26 @@ TABLE_QUANTITIES: tuple[str, ...] = (
 
 
 def markdown_table(data: dict[str, Any] | None = None) -> str:
-    """Paper-vs-ours Markdown table of ``data`` (default: :func:`load`), 3 significant digits.
+    """Paper-vs-ours Markdown table of ``data`` (default: :func:`load`).
 
     Columns ``quantity | paper | ours | bound | achieved | relative deviation``; the rows are
-    :data:`TABLE_QUANTITIES` then any other recorded quantity (sorted). A quantity not in
-    ``data`` reads "not computed"; a missing bound/achieved value "-". The relative deviation
-    is ``|ours - paper| / |paper|``. Ends with a newline.
+    :data:`TABLE_QUANTITIES` then any other recorded quantity (sorted). Our numbers are shown
+    with the digits stored for them (:func:`digits`); the paper's as printed. A quantity not
+    in ``data`` reads "not computed"; a missing bound/achieved value "-". The relative
+    deviation is the stored :func:`deviation` (from the unrounded value). Ends with a
+    newline.
+
+    Examples
+    --------
+    >>> markdown_table({"quantities": {}}).splitlines()[0]
+    '| quantity | paper | ours | bound | achieved | relative deviation |'
     """
     data = load() if data is None else data
     q = data.get("quantities", {})
     names = list(TABLE_QUANTITIES) + sorted(n for n in q if n not in TABLE_QUANTITIES)
 
-    def f(x: float | None) -> str:
-        return "-" if x is None else f"{float(x):.3g}"
+    def f(x: float | None, name: str) -> str:
+        return "-" if x is None else f"{float(x):.{digits(name)}g}"
 
     lines = ["| quantity | paper | ours | bound | achieved | relative deviation |",
              "|---|---|---|---|---|---|"]
@@ -102,32 +207,51 @@ def markdown_table(data: dict[str, Any] | None = None) -> str:
         paper = get(name).value
         row = q.get(name)
         if row is None or row.get("ours") is None:
-            lines.append(f"| {name} | {f(paper)} | not computed | - | - | - |")
+            lines.append(f"| {name} | {paper:.3g} | not computed | - | - | - |")
             continue
-        dev = abs(float(row["ours"]) - paper) / abs(paper)
-        lines.append(f"| {name} | {f(paper)} | {f(row['ours'])} | {f(row.get('bound'))} | "
-                     f"{f(row.get('achieved'))} | {dev:.3g} |")
+        dev = row.get("deviation")
+        dev = deviation(name, row["ours"]) if dev is None else dev
+        lines.append(f"| {name} | {paper:.3g} | {f(row['ours'], name)} | "
+                     f"{f(row.get('bound'), name)} | {f(row.get('achieved'), name)} | "
+                     f"{dev:+.2f} |")
     return "\n".join(lines) + "\n"
 
 
-README_PATH = Path(__file__).resolve().parent.parent / "README.md"
 README_START = "<!-- paper-vs-ours:start -->"
 README_END = "<!-- paper-vs-ours:end -->"
+
+
+def readme_text(text: str, data: dict[str, Any]) -> str:
+    """``text`` (a README) with :func:`markdown_table` of ``data`` between the markers.
+
+    Raises
+    ------
+    ValueError
+        If the markers are missing.
+    """
+    if README_START not in text or README_END not in text:
+        raise ValueError(f"the README lacks the {README_START} / {README_END} markers")
+    head, rest = text.split(README_START, 1)
+    tail = rest.split(README_END, 1)[1]
+    return f"{head}{README_START}\n{markdown_table(data)}{README_END}{tail}"
 
 
 def update_readme(readme: Path = README_PATH, data: dict[str, Any] | None = None) -> bool:
     """Write :func:`markdown_table` between the README's paper-vs-ours markers.
 
-    Called by ``make reproduce`` after the notebooks, so the README shows what this run
+    Called by ``make reproduce`` when it publishes a run, so the README shows what this run
     computed. Returns True if the file changed.
+
+    Raises
+    ------
+    ValueError
+        If the README lacks the markers (nothing is written).
     """
     text = readme.read_text()
-    if README_START not in text or README_END not in text:
-        raise ValueError(f"{readme} lacks the {README_START} / {README_END} markers")
-    head, rest = text.split(README_START, 1)
-    tail = rest.split(README_END, 1)[1]
-    new = f"{head}{README_START}\n{markdown_table(data)}{README_END}{tail}"
+    new = readme_text(text, load() if data is None else data)
     if new == text:
         return False
-    readme.write_text(new)
+    tmp = readme.with_name(f".{readme.name}.tmp")
+    tmp.write_text(new)
+    tmp.replace(readme)
     return True

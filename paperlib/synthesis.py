@@ -10,7 +10,7 @@ N; here: Y, X, Kh, Lh, Mh, Nh). Plant (paper eq. 22, python-control naming)::
 
 and controller ``u = K y`` (``P.lft(K)`` is the closed loop w -> z).
 
-Numerics (see ``shared/notes/lmi-numerics.md``): the plant is reduced to a minimal
+Numerics: the plant is reduced to a minimal
 realization, time scaled (s = w0 s') and input/output scaled; a loose probe solve of the same
 problem then gives the levels and the Lyapunov variables X, Y, from which z is rescaled (levels
 O(1)) and the states are transformed so that X and Y become equal and diagonal (a balancing
@@ -52,6 +52,8 @@ import scipy.linalg as sla
 from .errors import (InfeasibleError, NotStabilizableError, SolverError, SynthesisError,
                      VerificationError)
 from .norms import verify
+from .validate import check_int as _check_int
+from .validate import check_positive as _check_positive
 
 __all__ = ["Design", "SynthesisOptions", "hinfsyn_lmi", "h2syn_lmi", "h2hinfsyn_lmi",
            "lmilab_options", "SynthesisError", "SolverError", "InfeasibleError",
@@ -268,17 +270,6 @@ def _fmt(x: float | None) -> str:
     return "-" if x is None else f"{x:.6g}"
 
 
-def _check_positive(name: str, value: Any, allow_zero: bool = False,
-                    upper: float | None = None) -> None:
-    ok = isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)
-    ok = ok and np.isfinite(value) and (value >= 0 if allow_zero else value > 0)
-    ok = ok and (upper is None or value <= upper)
-    if not ok:
-        low = ">= 0" if allow_zero else "> 0"
-        rng = f"finite {low}" + ("" if upper is None else f" and <= {upper}")
-        raise ValueError(f"{name} = {value!r} is out of range: allowed {rng}")
-
-
 def _options(options: dict) -> SynthesisOptions:
     names = {f.name for f in dataclasses.fields(SynthesisOptions)}
     unknown = sorted(set(options) - names)
@@ -326,11 +317,6 @@ def _as_statespace(P: Any) -> ct.StateSpace:
         if not np.all(np.isfinite(getattr(P, name))):
             raise ValueError(f"P.{name} has non-finite entries")
     return P
-
-
-def _check_int(name: str, value: Any, low: int, high: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not low <= value <= high:
-        raise ValueError(f"{name} = {value!r} is out of range: allowed integer in [{low}, {high}]")
 
 
 def _partition(P: ct.StateSpace, nmeas: int, ncon: int) -> dict[str, np.ndarray]:

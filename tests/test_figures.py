@@ -5,13 +5,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from paperlib import figures
+from paperlib import figures, paths
 
 
 @pytest.fixture
 def figdir(tmp_path, monkeypatch):
-    """Redirect the figures folder to a temporary one."""
-    monkeypatch.setattr(figures, "FIGURES_DIR", tmp_path)
+    """Point this run's output folder at a temporary one."""
+    monkeypatch.setenv(paths.OUTPUT_ENV, str(tmp_path))
     return tmp_path
 
 
@@ -25,9 +25,16 @@ def make_figure():
     return fig
 
 
-def test_figures_dir_is_found_from_the_package():
-    assert figures.FIGURES_DIR == figures.REPO_ROOT / "figures"
-    assert (figures.REPO_ROOT / "paperlib" / "figures.py").is_file()
+def test_output_goes_to_scratch_unless_reproduce_names_a_folder(monkeypatch):
+    monkeypatch.delenv(paths.OUTPUT_ENV, raising=False)
+    assert paths.output_dir() == paths.REPO_ROOT / "build" / "scratch"
+    assert paths.output_dir() != paths.FIGURES_DIR
+    monkeypatch.setenv(paths.OUTPUT_ENV, "build/x")
+    assert paths.output_dir() == paths.REPO_ROOT / "build" / "x"
+    monkeypatch.setenv(paths.OUTPUT_ENV, " ")
+    with pytest.raises(ValueError, match=paths.OUTPUT_ENV):
+        paths.output_dir()
+    assert (paths.REPO_ROOT / "paperlib" / "figures.py").is_file()
 
 
 def test_mplconfigdir_points_into_the_repository():
@@ -79,7 +86,8 @@ def test_data_written_as_csv(figdir):
 
 def test_ragged_data_written_as_json(figdir):
     fig = make_figure()
-    figures.save_figure(fig, "t", data={"b": [1, 2, 3], "a": {"x": 0.25}, "c": float("inf")})
+    figures.save_figure(fig, "t", data=figures.rounded({"b": [1, 2, 3], "a": {"x": 0.25},
+                                                       "c": float("inf")}))
     plt.close(fig)
     assert json.loads((figdir / "t.json").read_text()) == {"a": {"x": 0.25}, "b": [1, 2, 3], "c": "inf"}
 
@@ -90,3 +98,37 @@ def test_bad_names_rejected(figdir, name):
     with pytest.raises(ValueError, match="figure name"):
         figures.save_figure(fig, name)
     plt.close(fig)
+
+
+def test_rounding_rule():
+    assert figures.round_significant([0.123456789, -98765.4321, 0.0], 3).tolist() == \
+        [0.123, -98800.0, 0.0]
+    assert figures.round_significant(2.5e-300, 2) == 2.5e-300
+    data = figures.rounded({"x": np.array([1.0 / 3.0]), "n": [1, 2], "s": ["a"]}, 4)
+    assert data["x"].tolist() == [0.3333] and data["n"].tolist() == [1, 2] and data["s"] == ["a"]
+    assert figures.rounded(data, 4)["x"].tolist() == [0.3333]       # idempotent
+    with pytest.raises(ValueError, match="digits"):
+        figures.rounded(data, 0)
+
+
+def test_unrounded_data_is_refused_before_anything_is_written(figdir):
+    fig = make_figure()
+    with pytest.raises(ValueError, match="not rounded to 6 significant digits"):
+        figures.save_figure(fig, "t", data={"x": [1.0 / 3.0]})
+    plt.close(fig)
+    assert not list(figdir.iterdir())
+
+
+def test_roundoff_below_the_stored_digits_changes_no_byte(figdir):
+    """Data perturbed by 1e-12 relative gives identical data, SVG and PNG files."""
+    omega = np.logspace(-1, 3, 200)
+    files = []
+    for eps in (0.0, 1e-12):
+        data = figures.rounded({"omega": omega, "mag": (1 + eps) / np.abs(1j * omega + 1)})
+        with figures.paper_style():
+            fig, ax = plt.subplots()
+            ax.loglog(data["omega"], data["mag"])
+        figures.save_figure(fig, "t", data=data)
+        plt.close(fig)
+        files.append({p.name: p.read_bytes() for p in figdir.iterdir()})
+    assert files[0] == files[1]

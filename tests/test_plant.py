@@ -33,8 +33,20 @@ def blocks(reading: Reading, K=K_TEST):
                 WT=ev(wts.W_T(gain=reading.W_T_gain)), Wr=ev(wts.W_r()))
 
 
-def close(a, b, rtol=1e-8):
-    np.testing.assert_allclose(a, b, rtol=rtol, atol=rtol * np.max(np.abs(b)) * 1e-3)
+def close(a, b, rtol=1e-8, systems=()):
+    """|a - b| <= tol |b| at each test point, tol = max(rtol, 10 eps cond(sI - A)).
+
+    Two realizations of one transfer function agree at s only to the round-off that
+    (sI - A)^-1 amplifies: up to eps times its condition number (5.9e9 at s = 0.03j on the
+    13-state plant), so the tolerance follows the conditioning of the ``systems`` evaluated.
+    """
+    tol = np.full(len(S_POINTS), rtol)
+    for sys in systems:
+        A = np.asarray(sys.A)
+        cond = np.array([np.linalg.cond(s * np.eye(A.shape[0]) - A) for s in S_POINTS])
+        tol = np.maximum(tol, 10 * np.finfo(float).eps * cond)
+    err = np.abs(np.asarray(a) - np.asarray(b))
+    assert np.all(err <= tol * np.abs(b) + rtol * np.max(np.abs(b)) * 1e-3), (err / np.abs(b), tol)
 
 
 # ----------------------------------------------------------------------------- eq. (18)-(21)
@@ -54,8 +66,8 @@ def test_default_reading_closed_loop_matches_eq_18_to_21(default_gp):
     close(resp(cl, "z_T", "w_in"), b["WT"] * T * b["Wr"])
     close(resp(cl, "z_u", "n"), -b["Wu"] * b["K"] * S)
     # the H2 rows are copies of z_s, z_u
-    close(resp(cl, "z2_s", "n"), resp(cl, "z_s", "n"), rtol=1e-9)
-    close(resp(cl, "z2_u", "w_in"), resp(cl, "z_u", "w_in"), rtol=1e-9)
+    close(resp(cl, "z2_s", "n"), resp(cl, "z_s", "n"), rtol=1e-9, systems=(cl,))
+    close(resp(cl, "z2_u", "w_in"), resp(cl, "z_u", "w_in"), rtol=1e-9, systems=(cl,))
 
 
 def test_static_controller_closed_loop(default_gp):
@@ -83,15 +95,15 @@ def test_h2_input_scale_scales_every_w_column():
     P1 = generalized_plant(Reading()).P
     Pc = generalized_plant(Reading(h2_input_scale=c)).P
     for inp in ("w_in", "n"):
-        close(resp(Pc, "z_s", inp), c * resp(P1, "z_s", inp), rtol=1e-9)
-    close(resp(Pc, "z_u", "u"), resp(P1, "z_u", "u"), rtol=1e-9)
+        close(resp(Pc, "z_s", inp), c * resp(P1, "z_s", inp), rtol=1e-9, systems=(Pc, P1))
+    close(resp(Pc, "z_u", "u"), resp(P1, "z_u", "u"), rtol=1e-9, systems=(Pc, P1))
 
 
 def test_tip_and_base_measurement():
     gp = generalized_plant(Reading(measure="tip_and_base"))
     assert gp.nmeas == 2 and gp.y == ("y_e", "y_b")
-    close(resp(gp.P, "y_b", "u"), resp(gp.beam, "y_base", "u"), rtol=1e-9)
-    close(resp(gp.P, "y_e", "u"), -resp(gp.beam, "p_tip", "u"), rtol=1e-9)
+    close(resp(gp.P, "y_b", "u"), resp(gp.beam, "y_base", "u"), rtol=1e-9, systems=(gp.P, gp.beam))
+    close(resp(gp.P, "y_e", "u"), -resp(gp.beam, "p_tip", "u"), rtol=1e-9, systems=(gp.P, gp.beam))
 
 
 # ----------------------------------------------------------------------------- feedthrough

@@ -53,3 +53,137 @@ def test_discover_by_prefix(tmp_path):
     assert names(["01_a"]) == ["01_a.ipynb"]
     with pytest.raises(ValueError, match="no notebook matches"):
         reproduce.discover(["7"], tmp_path)
+
+
+# -- staging and publishing (paperlib.reproduce.reproduce) ----------------------------------
+import json  # noqa: E402
+import os  # noqa: E402
+import signal  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+from paperlib import paths  # noqa: E402
+
+WRITER = """from paperlib import results
+from paperlib.figures import rounded, write_data
+write_data("{stem}", rounded({{"x": [1.0 / 3.0, 2.0]}}))
+results.record("mixed.gamma1", 0.15196512, bound=0.15196512, achieved=0.12856, notebook="{stem}")
+"""
+
+
+def tiny_repo(tmp_path, second_cell="x = 1"):
+    """A layout with two notebooks (the first writes a figure file and a record) and a README."""
+    nbdir, figdir = tmp_path / "notebooks", tmp_path / "figures"
+    nbdir.mkdir()
+    figdir.mkdir()
+    for stem, code in (("01_a", WRITER.format(stem="01_a")), ("02_b", second_cell)):
+        nb = new_notebook(metadata={"kernelspec": {"name": "python3", "display_name": "Python 3",
+                                                   "language": "python"}})
+        nb.cells = [new_code_cell(code)]
+        nbformat.write(nb, nbdir / f"{stem}.ipynb")
+    (figdir / "01_a.csv").write_text("x\n0.5\n")
+    (figdir / "old_removed.csv").write_text("y\n1.0\n")
+    readme = tmp_path / "README.md"
+    readme.write_text("intro\n<!-- paper-vs-ours:start -->\nold\n<!-- paper-vs-ours:end -->\n")
+    layout = reproduce.Layout(notebooks=nbdir, figures=figdir, readme=readme,
+                              build=tmp_path / "build")
+    return layout
+
+
+def snapshot(layout):
+    files = [*layout.notebooks.iterdir(), *layout.figures.iterdir(), layout.readme]
+    return {str(p): p.read_bytes() for p in sorted(files)}
+
+
+@pytest.fixture
+def restore_output_env(monkeypatch):
+    monkeypatch.delenv(paths.OUTPUT_ENV, raising=False)   # reproduce sets it; undo afterwards
+
+
+def test_successful_run_publishes_figures_record_notebooks_and_readme(tmp_path, restore_output_env):
+    layout = tiny_repo(tmp_path)
+    assert reproduce.reproduce(reproduce.discover((), layout.notebooks), layout) == 0
+    assert (layout.figures / "01_a.csv").read_text() == "x\n0.333333\n2.0\n"
+    assert not (layout.figures / "old_removed.csv").exists()     # a full run replaces figures/
+    record = json.loads((layout.figures / "results.json").read_text())
+    assert record["quantities"]["mixed.gamma1"]["ours"] == 0.152  # 3 digits (results.SPREAD)
+    assert "| mixed.gamma1 | 0.241 | 0.152 |" in layout.readme.read_text()
+    assert nbformat.read(layout.notebooks / "01_a.ipynb", as_version=4).cells[0].execution_count == 1
+    assert not layout.stage.exists()
+
+
+def test_failed_run_leaves_every_committed_file_untouched(tmp_path, restore_output_env):
+    layout = tiny_repo(tmp_path, second_cell="raise RuntimeError('boom')")
+    before = snapshot(layout)
+    assert reproduce.reproduce(reproduce.discover((), layout.notebooks), layout) == 1
+    assert snapshot(layout) == before
+    assert (layout.failed / "02_b.ipynb").exists()
+
+
+def test_interrupted_run_leaves_every_committed_file_untouched(tmp_path):
+    """SIGINT while the second notebook runs (the first has already written its outputs)."""
+    layout = tiny_repo(tmp_path, second_cell="import time\ntime.sleep(60)")
+    before = snapshot(layout)
+    script = ("import sys; from pathlib import Path; from paperlib import reproduce as r\n"
+              f"L = r.Layout(notebooks=Path({str(layout.notebooks)!r}), figures=Path({str(layout.figures)!r}),"
+              f" readme=Path({str(layout.readme)!r}), build=Path({str(layout.build)!r}))\n"
+              "sys.exit(r.reproduce(r.discover((), L.notebooks), L))\n")
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    staged = layout.stage / "figures" / "01_a.csv"
+    deadline = time.monotonic() + 120
+    while not staged.exists() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert staged.exists(), "the first notebook did not run"
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=120)
+    assert proc.returncode != 0
+    assert snapshot(layout) == before
+
+
+def test_subset_run_keeps_the_other_figures(tmp_path, restore_output_env):
+    layout = tiny_repo(tmp_path)
+    assert reproduce.reproduce(reproduce.discover(["02"], layout.notebooks), layout, full=False) == 0
+    assert (layout.figures / "old_removed.csv").exists() and (layout.figures / "01_a.csv").exists()
+
+
+def git_status():
+    out = subprocess.run(["git", "status", "--porcelain", "--untracked-files=all"],
+                         cwd=paths.REPO_ROOT, capture_output=True, text=True, check=True).stdout
+    return sorted(line for line in out.splitlines() if not line[3:].startswith("build/"))
+
+
+def test_parameter_run_outside_reproduce_leaves_the_repository_unchanged(tmp_path):
+    """papermill with another lyapunov_scale (the issue's case) writes to build/scratch only."""
+    import papermill
+
+    before = git_status()
+    env = {k: v for k, v in os.environ.items() if k != paths.OUTPUT_ENV}
+    env.pop("MPLBACKEND", None)
+    out = tmp_path / "06.ipynb"
+    code = ("import papermill, sys; papermill.execute_notebook(sys.argv[1], sys.argv[2], "
+            "parameters={'lyapunov_scale': 2.0}, cwd=sys.argv[3], kernel_name='python3', "
+            "progress_bar=False)")
+    subprocess.run([sys.executable, "-c", code, str(paths.NOTEBOOKS_DIR / "06_time_simulation.ipynb"),
+                    str(out), str(paths.NOTEBOOKS_DIR)], env=env, check=True, timeout=600)
+    assert papermill.__version__
+    assert (paths.SCRATCH_DIR / "06_fig5_control_force.csv").exists()
+    assert git_status() == before
+
+
+def test_misspelt_parameter_fails_before_any_output(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != paths.OUTPUT_ENV}
+    env.pop("MPLBACKEND", None)
+    env[paths.OUTPUT_ENV] = str(tmp_path / "out")
+    code = ("import papermill, sys; papermill.execute_notebook(sys.argv[1], sys.argv[2], "
+            "parameters={'lyapunov_scal': 2.0}, cwd=sys.argv[3], kernel_name='python3', "
+            "progress_bar=False)")
+    proc = subprocess.run([sys.executable, "-c", code,
+                           str(paths.NOTEBOOKS_DIR / "06_time_simulation.ipynb"),
+                           str(tmp_path / "06.ipynb"), str(paths.NOTEBOOKS_DIR)],
+                          env=env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode != 0
+    assert "unknown parameter(s) ['lyapunov_scal']" in proc.stdout + proc.stderr
+    assert not (tmp_path / "out").exists()

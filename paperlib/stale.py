@@ -1,0 +1,172 @@
+"""Stale-record check: does the committed ``figures/`` still match what the code produces?
+
+``make test`` runs every notebook under nbval with its output folder set to ``build/nbval``
+(:data:`paperlib.paths.OUTPUT_ENV`), then ``python -m paperlib.stale build/nbval`` compares
+that run's figure data and ``results.json`` with the committed ones and fails, naming the
+file and the command that regenerates it, when they disagree by more than the spread between
+numerical environments allows. Pictures (SVG, PNG) are drawn from the data and not compared.
+
+Tolerances (relative to the largest magnitude of a column, or of a number):
+:data:`MODEL_RTOL` for figures of the beam model and the weights (notebooks 01-02: linear
+algebra, round-off only), :data:`DESIGN_RTOL` for figures that depend on an LMI design
+(notebooks 03-07), and for ``results.json`` ten times each quantity's measured spread
+(:data:`paperlib.results.SPREAD`). :data:`DESIGN_RTOL` is wide because the engine's designs
+still move by up to 2e-3 in their levels and by up to 20 % in the time-domain metrics of
+notebook 06 between environments (the engine issue); it catches a changed design, not a
+changed digit.
+
+Examples
+--------
+>>> compare_columns({"x": [1.0, 2.0]}, {"x": [1.0, 2.0 + 1e-12]}, 1e-9)
+[]
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import sys
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+from .paths import FIGURES_DIR, REPO_ROOT
+from .results import RESULTS_NAME, SPREAD_MARGIN, DEFAULT_SPREAD, SPREAD
+
+__all__ = ["MODEL_RTOL", "DESIGN_RTOL", "compare_columns", "check", "main"]
+
+#: Figures of notebooks 01-02 (model and weights): round-off only.
+MODEL_RTOL = 1e-6
+#: Figures that depend on an LMI design (notebooks 03-07).
+DESIGN_RTOL = 5e-2
+#: Notebook prefixes whose figures are model-only.
+MODEL_NOTEBOOKS = ("01", "02")
+
+
+def _numbers(value) -> list:
+    if isinstance(value, Mapping):
+        return [x for k in sorted(value) for x in _numbers(value[k])]
+    if isinstance(value, list):
+        return [x for v in value for x in _numbers(v)]
+    return [value]
+
+
+def _read(path: Path) -> dict[str, list]:
+    """Columns of a figure data file (CSV) or flattened leaves of a JSON file."""
+    text = path.read_text()
+    if path.suffix == ".csv":
+        rows = list(csv.reader(io.StringIO(text)))
+        return {h: [float(r[i]) for r in rows[1:]] for i, h in enumerate(rows[0])}
+    data = json.loads(text)
+    return {k: _numbers(v) for k, v in data.items()} if isinstance(data, dict) else {"": _numbers(data)}
+
+
+def _close(a, b, scale: float, rtol: float) -> bool:
+    if isinstance(a, str) or isinstance(b, str) or a is None or b is None:
+        return a == b
+    if not (math.isfinite(a) and math.isfinite(b)):
+        return a == b
+    return abs(a - b) <= rtol * scale
+
+
+def compare_columns(committed: Mapping[str, list], run: Mapping[str, list], rtol: float) -> list[str]:
+    """Differences between two tables beyond ``rtol`` times each column's largest magnitude.
+
+    Returns
+    -------
+    list of str
+        One line per differing column (empty when they agree).
+    """
+    problems = []
+    for key in sorted(set(committed) | set(run)):
+        if key not in committed or key not in run:
+            problems.append(f"column {key!r} only in the {'run' if key in run else 'committed file'}")
+            continue
+        a, b = committed[key], run[key]
+        if len(a) != len(b):
+            problems.append(f"column {key!r}: {len(a)} committed values against {len(b)} in the run")
+            continue
+        finite = [abs(x) for x in a + b if isinstance(x, (int, float)) and math.isfinite(x)]
+        scale = max(finite, default=0.0) or 1.0
+        bad = [i for i, (x, y) in enumerate(zip(a, b)) if not _close(x, y, scale, rtol)]
+        if bad:
+            i = bad[0]
+            problems.append(f"column {key!r}: {len(bad)} value(s) differ beyond {rtol:g} x "
+                            f"{scale:.3g}, first at row {i}: committed {a[i]!r}, run {b[i]!r}")
+    return problems
+
+
+def _results_problems(committed: Path, run: Path) -> list[str]:
+    old = json.loads(committed.read_text()).get("quantities", {})
+    new = json.loads(run.read_text()).get("quantities", {})
+    problems = []
+    for name in sorted(set(old) | set(new)):
+        if name not in old or name not in new:
+            problems.append(f"{name} only in the {'run' if name in new else 'committed record'}")
+            continue
+        rtol = SPREAD_MARGIN * SPREAD.get(name, DEFAULT_SPREAD)
+        for field in ("ours", "bound", "achieved"):
+            a, b = old[name].get(field), new[name].get(field)
+            if not _close(a, b, max(abs(a or 0.0), abs(b or 0.0)) or 1.0, rtol):
+                problems.append(f"{name}.{field}: committed {a!r}, run {b!r} (allowed {rtol:g})")
+    return problems
+
+
+def _regenerate(name: str) -> str:
+    return f"make reproduce NB={name[:2]}" if name[:2].isdigit() else "make reproduce"
+
+
+def check(run_dir: Path, committed_dir: Path = FIGURES_DIR) -> list[str]:
+    """Every stale file of ``committed_dir`` against the run in ``run_dir``, with its fix.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``run_dir`` does not exist (no run to compare with).
+    """
+    if not run_dir.is_dir():
+        raise FileNotFoundError(f"no run output in {run_dir}: run the notebooks first (make test)")
+    suffixes = (".csv", ".json")
+    names = sorted({p.name for d in (committed_dir, run_dir) for p in d.iterdir()
+                    if p.suffix in suffixes})
+    out = []
+    for name in names:
+        old, new = committed_dir / name, run_dir / name
+        if not old.exists() or not new.exists():
+            where = "this run, not committed" if new.exists() else "committed, not made by this run"
+            out.append(f"figures/{name}: {where}; regenerate with `{_regenerate(name)}`")
+            continue
+        if name == RESULTS_NAME:
+            problems = _results_problems(old, new)
+        else:
+            rtol = MODEL_RTOL if name.startswith(MODEL_NOTEBOOKS) else DESIGN_RTOL
+            problems = compare_columns(_read(old), _read(new), rtol)
+        out += [f"figures/{name} is stale: {p}; regenerate with `{_regenerate(name)}`"
+                for p in problems]
+    return out
+
+
+def main(argv: Iterable[str] | None = None) -> int:
+    """``python -m paperlib.stale RUN_DIR``: exit 1 and list every stale file."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if len(args) != 1:
+        print("usage: python -m paperlib.stale RUN_DIR", file=sys.stderr)
+        return 2
+    run_dir = Path(args[0])
+    run_dir = run_dir if run_dir.is_absolute() else REPO_ROOT / run_dir
+    try:
+        problems = check(run_dir)
+    except FileNotFoundError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    for p in problems:
+        print(p, file=sys.stderr)
+    if problems:
+        print(f"{len(problems)} stale item(s) in figures/ (compared with {run_dir})", file=sys.stderr)
+        return 1
+    print(f"figures/ matches the run in {run_dir} within the stated tolerances")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
