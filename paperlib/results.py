@@ -32,21 +32,22 @@ from .reference import get
 RESULTS_NAME = "results.json"
 
 #: Largest relative spread of each recorded quantity (over its bound and achieved value)
-#: between numerical environments, measured by ``tests/benchmark_spread.py`` on the engine of
-#: 1a35b60 (default kernel against OPENBLAS_CORETYPE=Prescott, NPY_DISABLE_CPU_FEATURES to
-#: numpy's baseline, one thread), widened to the values reported in the engine issue for a
-#: third machine (mixed.gamma2 bound 0.180161-0.180484, mixed.index 0.026850-0.026886).
-#: scaled.alpha is a grid value (step 0.1).
+#: between three numerical environments, measured on the engine of 1a35b60 with
+#: ``tests/benchmark_spread.py``: the machine that committed 1a35b60, a second machine's
+#: default OpenBLAS kernel (AVX-512), and that machine with OPENBLAS_CORETYPE=Prescott,
+#: NPY_DISABLE_CPU_FEATURES down to numpy's baseline and one thread; widened to the values the
+#: engine issue reports for a fourth (mixed.gamma2 bound 0.180161). scaled.alpha is a grid
+#: value (step 0.1).
 SPREAD: dict[str, float] = {
-    "hinf_alone.gamma1": 6.1e-5,
-    "h2_alone.gamma2": 8.4e-4,
-    "mixed.gamma1": 7.0e-5,
+    "hinf_alone.gamma1": 1.1e-4,
+    "h2_alone.gamma2": 9.6e-4,
+    "mixed.gamma1": 6.5e-4,
     "mixed.gamma2": 1.8e-3,
-    "mixed.index": 1.4e-3,
+    "mixed.index": 1.8e-3,
     "scaled.alpha": 0.05,
-    "scaled.gamma1": 9.7e-4,
-    "scaled.gamma2": 1.6e-3,
-    "scaled.index": 2.3e-3,
+    "scaled.gamma1": 1.2e-3,
+    "scaled.gamma2": 1.8e-3,
+    "scaled.index": 2.8e-3,
 }
 #: Spread assumed for a quantity not in :data:`SPREAD` (three digits).
 DEFAULT_SPREAD = 1e-4
@@ -62,8 +63,8 @@ def digits(name: str) -> int:
 
     Examples
     --------
-    >>> digits("hinf_alone.gamma1"), digits("scaled.alpha")
-    (3, 1)
+    >>> digits("h2_alone.gamma2"), digits("scaled.alpha")
+    (2, 1)
     """
     spread = SPREAD.get(name, DEFAULT_SPREAD)
     return max(1, math.floor(-math.log10(SPREAD_MARGIN * spread)))
