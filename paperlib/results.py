@@ -45,7 +45,7 @@ SPREAD: dict[str, float] = {
     "mixed.gamma2": 1.8e-3,
     "mixed.index": 1.8e-3,
     "scaled.alpha": 0.05,
-    "scaled.gamma1": 1.2e-3,
+    "scaled.gamma1": 1.3e-3,
     "scaled.gamma2": 1.8e-3,
     "scaled.index": 2.8e-3,
 }
