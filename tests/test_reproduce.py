@@ -125,7 +125,10 @@ def test_interrupted_run_leaves_every_committed_file_untouched(tmp_path):
     """SIGINT while the second notebook runs (the first has already written its outputs)."""
     layout = tiny_repo(tmp_path, second_cell="import time\ntime.sleep(60)")
     before = snapshot(layout)
-    script = ("import sys; from pathlib import Path; from paperlib import reproduce as r\n"
+    # a shell that starts a job in the background ignores SIGINT for it (CI may run that way):
+    # restore Python's default handler so the run sees the interrupt as a user would send it
+    script = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler)\n"
+              "from pathlib import Path; from paperlib import reproduce as r\n"
               f"L = r.Layout(notebooks=Path({str(layout.notebooks)!r}), figures=Path({str(layout.figures)!r}),"
               f" readme=Path({str(layout.readme)!r}), build=Path({str(layout.build)!r}))\n"
               "sys.exit(r.reproduce(r.discover((), L.notebooks), L))\n")

@@ -179,6 +179,9 @@ def test_sgc_mixed_hinf_cap():
 # 2. random regular plants vs python-control's Riccati synthesis
 # --------------------------------------------------------------------------------------------
 H2_SEEDS = tuple(range(12))
+#: Accuracy of the optimal level of SLICOT's gamma iteration (sb10ad) taken as a lower bound:
+#: no controller's loop can lie below the optimum by more than the iteration's tolerance.
+RICCATI_GAMMA_RTOL = 1e-3
 HINF_RICCATI_SEEDS = (0,)   # ct.hinfsyn takes 4-11 s per call here: one seed (0, 5, 10 measured ok)
 FRACTION_SEEDS = tuple(range(30))
 # measured on FRACTION_SEEDS: hinfsyn_lmi returns 29/30 designs (before the Lyapunov
@@ -208,14 +211,18 @@ def test_random_h2_vs_riccati():
 def test_random_hinf_vs_riccati():
     for seed in HINF_RICCATI_SEEDS:
         P = random_plant(seed)
-        K, *_ = ct.hinfsyn(P, 1, 1)
+        # the reference is the problem's optimal level from SLICOT's Riccati gamma iteration
+        # (sb10ad), not the norm of its central controller's loop: that controller is computed
+        # at the end of the iteration and its loop can lie above the optimum (seed 0: loop
+        # 5.787 against the level 5.749; the LMI design achieves 5.753)
+        K, _, gamma_opt, _ = ct.hinfsyn(P, 1, 1)
         cl = P.lft(K)
         assert norms.is_stable(cl), seed
-        ref = norms.hinf_norm(cl)
+        assert norms.hinf_norm(cl) >= gamma_opt * (1 - RICCATI_GAMMA_RTOL), seed
         d = hinfsyn_lmi(P, 1, 1)           # these seeds return a design (measured)
         check_design(P, d)
-        assert d.gamma1 <= ref * (1 + 5e-3), seed
-        assert d.gamma1 >= ref * (1 - 5e-3), seed   # Riccati's loop is (near-)optimal here
+        assert d.gamma1 <= gamma_opt * (1 + 5e-3), seed                  # near-optimal
+        assert d.gamma1 >= gamma_opt * (1 - RICCATI_GAMMA_RTOL), seed    # no loop beats it
 
 
 def test_random_hinf_fraction_returned():
