@@ -80,7 +80,8 @@ def normalise(nb) -> bool:
     """Remove volatile metadata from the notebook node ``nb`` in place; True if it changed.
 
     Removed: ``metadata.papermill`` timing/paths (:data:`NOTEBOOK_PAPERMILL_VOLATILE`), and in
-    *every* cell (markdown too) ``metadata.papermill`` and ``metadata.execution``. Kept: tags,
+    *every* cell (markdown too) ``metadata.papermill`` and ``metadata.execution``; adjacent
+    stream outputs of a code cell are merged (their split depends on timing). Kept: tags,
     the rest of ``metadata.papermill`` (parameters, version), kernelspec, language_info, outputs
     and execution counts. ``kernelspec.name`` is set to ``python3``.
     """
@@ -100,7 +101,33 @@ def normalise(nb) -> bool:
             if key in cell.metadata:
                 del cell.metadata[key]
                 changed = True
+        if cell.cell_type == "code":
+            changed = _coalesce_streams(cell) or changed
     return changed
+
+
+def _coalesce_streams(cell) -> bool:
+    """Merge adjacent stream outputs of the same name (stdout, stderr) into one.
+
+    How the kernel splits printed text into messages depends on timing (a loaded machine
+    sends one print as two); the merged text does not. Returns True if the cell changed.
+    """
+    merged: list = []
+    for out in cell.get("outputs", []):
+        prev = merged[-1] if merged else None
+        if (out.get("output_type") == "stream" and prev is not None
+                and prev.get("output_type") == "stream" and prev.get("name") == out.get("name")):
+            prev["text"] = _text(prev["text"]) + _text(out["text"])
+            continue
+        merged.append(out)
+    if len(merged) == len(cell.get("outputs", [])):
+        return False
+    cell["outputs"] = merged
+    return True
+
+
+def _text(value) -> str:
+    return "".join(value) if isinstance(value, list) else value
 
 
 def normalise_notebook(path: Path) -> bool:

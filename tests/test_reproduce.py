@@ -35,6 +35,18 @@ def test_normalise_removes_exactly_the_volatile_keys():
     assert not reproduce.normalise(nb)  # idempotent
 
 
+def test_split_stream_outputs_are_merged():
+    from nbformat.v4 import new_output
+
+    nb = volatile_notebook()
+    nb.cells[1].outputs = [new_output("stream", name="stdout", text="a"),
+                           new_output("stream", name="stdout", text="\nb\n"),
+                           new_output("stream", name="stderr", text="w\n")]
+    assert reproduce.normalise(nb)
+    assert [(o.name, o.text) for o in nb.cells[1].outputs] == [("stdout", "a\nb\n"), ("stderr", "w\n")]
+    assert not reproduce.normalise(nb)
+
+
 def test_normalise_notebook_is_byte_stable(tmp_path):
     path = tmp_path / "01_x.ipynb"
     nbformat.write(volatile_notebook(), path)
