@@ -6,7 +6,8 @@ that run's figure data and ``results.json`` with the committed ones and fails, n
 file and the command that regenerates it, when they disagree by more than the spread between
 numerical environments allows. Pictures (SVG, PNG) are drawn from the data and not compared.
 
-Tolerances (relative to the largest magnitude of a column, or of a number):
+Tolerances (relative to the largest magnitude of a column, or of a number, plus one unit of
+the last stored digit, which round-off can flip):
 :data:`MODEL_RTOL` for figures of the beam model and the weights (notebooks 01-02: linear
 algebra, round-off only), :data:`DESIGN_RTOL` for figures that depend on an LMI design
 (notebooks 03-07), and for ``results.json`` ten times each quantity's measured spread
@@ -30,6 +31,7 @@ import sys
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
+from .figures import DATA_DIGITS
 from .paths import FIGURES_DIR, REPO_ROOT
 from .results import RESULTS_NAME, SPREAD_MARGIN, DEFAULT_SPREAD, SPREAD
 
@@ -41,6 +43,12 @@ MODEL_RTOL = 1e-6
 DESIGN_RTOL = 5e-2
 #: Notebook prefixes whose figures are model-only.
 MODEL_NOTEBOOKS = ("01", "02")
+#: Figures with points where the engine's controller is not determined by the problem, so
+#: its *achieved* norms move between environments although its bounds do not (measured under
+#: the second environment of ``make test-env2``: the H2 norm of the controller at
+#: alpha1 = 1 of Fig. 4, whose H2 weight is 1e-6, 0.788 against 0.722, 8.4 % of the column;
+#: the achieved index at alpha = 7.7 of the alpha search, 5.5 %).
+FIGURE_RTOL: dict[str, float] = {"04_tradeoff.csv": 0.15, "05_alpha_search.csv": 0.15}
 
 
 def _numbers(value) -> list:
@@ -61,16 +69,29 @@ def _read(path: Path) -> dict[str, list]:
     return {k: _numbers(v) for k, v in data.items()} if isinstance(data, dict) else {"": _numbers(data)}
 
 
-def _close(a, b, scale: float, rtol: float) -> bool:
+def _quantum(x: float, digits: int) -> float:
+    """One unit in the last of ``digits`` significant digits of ``x`` (0 for x = 0)."""
+    return 0.0 if x == 0 else 10.0 ** (math.floor(math.log10(abs(x))) - digits + 1)
+
+
+def _close(a, b, scale: float, rtol: float, digits: int | None = None) -> bool:
+    """|a - b| <= rtol x scale, plus one unit of the last stored digit when ``digits`` is given.
+
+    Stored numbers are rounded (:data:`paperlib.figures.DATA_DIGITS`): a value within
+    round-off of a rounding boundary flips by one unit of the last digit between machines.
+    """
     if isinstance(a, str) or isinstance(b, str) or a is None or b is None:
         return a == b
     if not (math.isfinite(a) and math.isfinite(b)):
         return a == b
-    return abs(a - b) <= rtol * scale
+    slack = 0.0 if digits is None else max(_quantum(a, digits), _quantum(b, digits))
+    return abs(a - b) <= rtol * scale + slack
 
 
-def compare_columns(committed: Mapping[str, list], run: Mapping[str, list], rtol: float) -> list[str]:
-    """Differences between two tables beyond ``rtol`` times each column's largest magnitude.
+def compare_columns(committed: Mapping[str, list], run: Mapping[str, list], rtol: float,
+                    digits: int | None = DATA_DIGITS) -> list[str]:
+    """Differences between two tables beyond ``rtol`` times each column's largest magnitude
+    (plus one unit of the last of ``digits`` stored digits).
 
     Returns
     -------
@@ -88,7 +109,7 @@ def compare_columns(committed: Mapping[str, list], run: Mapping[str, list], rtol
             continue
         finite = [abs(x) for x in a + b if isinstance(x, (int, float)) and math.isfinite(x)]
         scale = max(finite, default=0.0) or 1.0
-        bad = [i for i, (x, y) in enumerate(zip(a, b)) if not _close(x, y, scale, rtol)]
+        bad = [i for i, (x, y) in enumerate(zip(a, b)) if not _close(x, y, scale, rtol, digits)]
         if bad:
             i = bad[0]
             problems.append(f"column {key!r}: {len(bad)} value(s) differ beyond {rtol:g} x "
@@ -140,6 +161,7 @@ def check(run_dir: Path, committed_dir: Path = FIGURES_DIR) -> list[str]:
             problems = _results_problems(old, new)
         else:
             rtol = MODEL_RTOL if name.startswith(MODEL_NOTEBOOKS) else DESIGN_RTOL
+            rtol = FIGURE_RTOL.get(name, rtol)
             problems = compare_columns(_read(old), _read(new), rtol)
         out += [f"figures/{name} is stale: {p}; regenerate with `{_regenerate(name)}`"
                 for p in problems]

@@ -1,0 +1,71 @@
+"""Stale-record check (paperlib.stale): committed figure data and record against a fresh run."""
+import json
+
+import pytest
+
+from paperlib import stale
+
+
+def write(folder, name, text):
+    folder.mkdir(exist_ok=True)
+    (folder / name).write_text(text)
+
+
+def record(value):
+    return json.dumps({"quantities": {"mixed.gamma1": {"ours": value, "bound": value,
+                                                       "achieved": 0.13}}})
+
+
+@pytest.fixture
+def dirs(tmp_path):
+    committed, run = tmp_path / "figures", tmp_path / "run"
+    for d in (committed, run):
+        write(d, "01_model.csv", "x,y\n1.0,51.7817\n")
+        write(d, "04_design.csv", "g\n0.15\n")
+        write(d, "results.json", record(0.15))
+    return committed, run
+
+
+def test_identical_run_is_not_stale(dirs):
+    assert stale.check(dirs[1], dirs[0]) == []
+
+
+def test_one_unit_of_the_last_stored_digit_is_round_off(dirs):
+    write(dirs[1], "01_model.csv", "x,y\n1.0,51.7816\n")
+    assert stale.check(dirs[1], dirs[0]) == []
+
+
+def test_a_changed_model_value_is_stale_with_its_fix(dirs):
+    write(dirs[1], "01_model.csv", "x,y\n1.0,51.79\n")
+    problems = stale.check(dirs[1], dirs[0])
+    assert len(problems) == 1
+    assert problems[0].startswith("figures/01_model.csv is stale: column 'y'")
+    assert problems[0].endswith("regenerate with `make reproduce NB=01`")
+
+
+def test_design_figures_allow_the_engine_spread_but_not_more(dirs):
+    write(dirs[1], "04_design.csv", "g\n0.153\n")          # 2 % (< DESIGN_RTOL)
+    assert stale.check(dirs[1], dirs[0]) == []
+    write(dirs[1], "04_design.csv", "g\n0.2\n")            # 33 %
+    assert any("04_design.csv is stale" in p for p in stale.check(dirs[1], dirs[0]))
+
+
+def test_record_compared_at_ten_times_the_spread(dirs):
+    write(dirs[1], "results.json", record(0.1502))        # 1.3e-3 < 10 x 6.5e-4
+    assert stale.check(dirs[1], dirs[0]) == []
+    write(dirs[1], "results.json", record(0.16))
+    assert any("mixed.gamma1.ours" in p for p in stale.check(dirs[1], dirs[0]))
+
+
+def test_missing_and_extra_files(dirs):
+    (dirs[1] / "04_design.csv").unlink()
+    write(dirs[1], "05_new.csv", "a\n1.0\n")
+    problems = stale.check(dirs[1], dirs[0])
+    assert "figures/04_design.csv: committed, not made by this run; regenerate with `make reproduce NB=04`" in problems
+    assert "figures/05_new.csv: this run, not committed; regenerate with `make reproduce NB=05`" in problems
+
+
+def test_no_run_folder(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no run output"):
+        stale.check(tmp_path / "none", tmp_path)
+    assert stale.main([str(tmp_path / "none")]) == 2
