@@ -64,6 +64,9 @@ __all__ = ["STYLE", "DPI", "DATA_DIGITS", "paper_style", "round_significant", "r
 #: rule of the module docstring).
 DATA_DIGITS: int = 6
 
+#: Axes positions (figure fractions) that move by less than this count as a converged layout.
+LAYOUT_TOL: float = 1e-9
+
 #: Resolution of the PNG files [dots per inch].
 DPI: int = 150
 
@@ -248,8 +251,10 @@ def _freeze_layout(fig, max_draws: int = 20) -> None:
     previous = None
     for _ in range(max_draws):
         fig.draw_without_rendering()
-        boxes = [tuple(ax.get_position().bounds) for ax in fig.axes]
-        if boxes == previous:
+        boxes = np.array([ax.get_position().bounds for ax in fig.axes])
+        # positions oscillate by ~1e-16 (figure fractions) on some layouts: converged once
+        # they move by less than LAYOUT_TOL, far below a pixel (1/960 of a 6.4 in figure)
+        if previous is not None and np.max(np.abs(boxes - previous), initial=0.0) < LAYOUT_TOL:
             break
         previous = boxes
     fig.set_layout_engine("none")
