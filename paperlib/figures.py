@@ -57,12 +57,28 @@ if "matplotlib" not in sys.modules:
 import matplotlib  # noqa: E402  (must follow the MPLCONFIGDIR setting above)
 import numpy as np  # noqa: E402
 
-__all__ = ["STYLE", "DPI", "DATA_DIGITS", "paper_style", "round_significant", "rounded", "save_figure",
+__all__ = ["STYLE", "DPI", "DATA_DIGITS", "FIGURE_DIGITS", "figure_digits", "paper_style",
+           "round_significant", "rounded", "save_figure",
            "write_data"]
 
-#: Significant digits of stored figure data unless a notebook states fewer (the precision
-#: rule of the module docstring).
+#: Significant digits of stored figure data (the precision rule of the module docstring),
+#: unless :data:`FIGURE_DIGITS` names fewer for a figure.
 DATA_DIGITS: int = 6
+#: Figures whose data keep fewer digits, with the reason: 02_WT_cover's |E| is a relative
+#: difference of two nearly equal responses (about 1e-7 at low frequency), whose 5th and 6th
+#: digits moved under the second numerical environment of ``make test-env2``.
+FIGURE_DIGITS: dict[str, int] = {"02_WT_cover": 4}
+
+
+def figure_digits(name: str) -> int:
+    """Significant digits stored for figure ``name`` (:data:`FIGURE_DIGITS` or 6).
+
+    Examples
+    --------
+    >>> figure_digits("02_WT_cover"), figure_digits("01_bode")
+    (4, 6)
+    """
+    return FIGURE_DIGITS.get(name, DATA_DIGITS)
 
 #: Axes positions (figure fractions) that move by less than this count as a converged layout.
 LAYOUT_TOL: float = 1e-9
@@ -372,7 +388,7 @@ def write_data(name: str, data: Mapping, digits: int = DATA_DIGITS) -> Path:
     return path
 
 
-def save_figure(fig, name: str, data: Mapping | None = None, digits: int = DATA_DIGITS) -> None:
+def save_figure(fig, name: str, data: Mapping | None = None, digits: int | None = None) -> None:
     """Save ``fig`` as ``<name>.svg`` and ``<name>.png`` in the output folder (byte-stable).
 
     Parameters
@@ -385,8 +401,8 @@ def save_figure(fig, name: str, data: Mapping | None = None, digits: int = DATA_
     data : mapping, optional
         The numbers behind the figure, as returned by :func:`rounded` with the same
         ``digits``; written by :func:`write_data`.
-    digits : int
-        Significant digits of ``data`` (:data:`DATA_DIGITS` unless the notebook states fewer).
+    digits : int, optional
+        Significant digits of ``data``; default :func:`figure_digits` of ``name``.
 
     Returns
     -------
@@ -412,7 +428,7 @@ def save_figure(fig, name: str, data: Mapping | None = None, digits: int = DATA_
     :func:`paperlib.paths.output_dir` (never ``figures/`` outside ``make reproduce``).
     """
     _check_name(name)
-    digits = _check_digits(digits)
+    digits = _check_digits(figure_digits(name) if digits is None else digits)
     if data is not None and not isinstance(data, Mapping):
         raise TypeError(f"data for figure {name!r} must be a mapping, got {type(data).__name__}")
     if data is not None and not _is_rounded(data, digits):

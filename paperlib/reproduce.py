@@ -10,6 +10,10 @@ Usage (from the repository root, inside the venv)::
 Each notebook is executed with the ``python3`` kernel (the venv's interpreter: jupyter_client
 substitutes ``sys.executable``), working directory ``notebooks/``, no parameters injected.
 
+**Two lanes.** Up to :data:`LANES` notebooks run at the same time, each in its own process
+and kernel, with one BLAS thread each; notebook 07, which reads the records of 03-05, starts
+after them (:data:`DEPENDS`).
+
 **The run is staged, then published at once.** Notebooks are executed into
 ``build/reproduce/notebooks/`` and write their figures, figure data and ``results.json``
 into ``build/reproduce/figures/`` (the kernels get :data:`paperlib.paths.OUTPUT_ENV`). A full
@@ -33,6 +37,7 @@ import contextlib
 import os
 import shutil
 import signal
+import subprocess
 import sys
 import time
 from collections.abc import Iterable, Iterator, Sequence
@@ -40,6 +45,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .paths import BUILD_DIR, FIGURES_DIR, NOTEBOOKS_DIR, OUTPUT_ENV, README_PATH, REPO_ROOT
+from .validate import check_int
 
 KERNEL_NAME = "python3"
 PATTERN = "[0-9][0-9]_*.ipynb"
@@ -152,6 +158,11 @@ def normalise_notebook(path: Path) -> bool:
 def prepare_environment() -> list[str]:
     """Make the kernels' environment reproducible; return the names of removed variables."""
     removed = [name for name in BLOCKED_ENV if os.environ.pop(name, None) is not None]
+    # one BLAS thread per kernel and worker: lanes and sweep workers already fill the cores
+    # (measured in the performance issue: 2 BLAS threads under load made small LAPACK calls
+    # 10x slower; one thread against two changed no result)
+    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
+        os.environ.setdefault(name, "1")
     # Sets MPLCONFIGDIR (inherited by kernels) and builds the font cache once, here.
     import paperlib.figures  # noqa: F401
     import matplotlib.font_manager  # noqa: F401
@@ -272,8 +283,10 @@ def publish(layout: Layout, notebooks: Sequence[Path]) -> list[str]:
     staged_figures = layout.stage / "figures"
     writes: dict[Path, bytes] = {nb: (layout.stage / "notebooks" / nb.name).read_bytes()
                                  for nb in notebooks}
+    # hidden files (the record's lock, temporary files) are the run's, not the record's
     writes.update({layout.figures / f.name: f.read_bytes()
-                   for f in sorted(staged_figures.iterdir()) if f.is_file()})
+                   for f in sorted(staged_figures.iterdir())
+                   if f.is_file() and not f.name.startswith(".")})
     results = staged_figures / RESULTS_NAME
     if results.exists():
         import json
@@ -294,48 +307,122 @@ def publish(layout: Layout, notebooks: Sequence[Path]) -> list[str]:
     return changed
 
 
-def reproduce(notebooks: Sequence[Path], layout: Layout = Layout(), full: bool = True) -> int:
+#: Notebooks that read other notebooks' records (07 reads the results of 03-05): started only
+#: after those have finished in the same run.
+DEPENDS: dict[str, tuple[str, ...]] = {"07": ("03", "04", "05")}
+#: Notebooks executed at the same time (the reference machine has 2 cores).
+LANES = 2
+
+
+def _prefix(nb: Path) -> str:
+    return nb.name[:2]
+
+
+def _order(notebooks: Sequence[Path]) -> list[Path]:
+    """Start order: what other notebooks wait for first (the critical path), longest first."""
+    blockers = {d for deps in DEPENDS.values() for d in deps}
+    first = sorted((nb for nb in notebooks if _prefix(nb) in blockers), key=_prefix, reverse=True)
+    return first + [nb for nb in notebooks if nb not in first]
+
+
+def _ready(nb: Path, pending: Sequence[Path], running: Iterable[Path]) -> bool:
+    waiting = {_prefix(x) for x in [*pending, *running]}
+    return not waiting & set(DEPENDS.get(_prefix(nb), ()))
+
+
+def _execute_in_subprocess(nb: Path, out: Path, failed_dir: Path) -> subprocess.Popen:
+    """Start ``python -m paperlib.reproduce --execute NB OUT FAILED`` (one kernel per lane)."""
+    cmd = [sys.executable, "-m", "paperlib.reproduce", "--execute", str(nb), str(out),
+           str(failed_dir)]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def reproduce(notebooks: Sequence[Path], layout: Layout = Layout(), full: bool = True,
+              lanes: int = LANES) -> int:
     """Run ``notebooks`` into the staging folder and publish them if all succeed.
+
+    Up to ``lanes`` notebooks run at once, each in its own process and kernel, in the order
+    of :func:`_order`; a notebook of :data:`DEPENDS` starts only after the notebooks it reads
+    have finished. Records of notebooks running at the same time are merged under a file
+    lock (:mod:`paperlib.results`).
 
     Parameters
     ----------
     notebooks : sequence of pathlib.Path
-        The notebooks to run, in order.
+        The notebooks to run.
     layout : Layout
         Folders to read and write (the repository's by default).
     full : bool
         Every notebook is selected: the staged figures start empty and ``figures/`` ends up
         holding exactly this run's output.
+    lanes : int
+        Notebooks run at the same time (1 for one after another).
 
     Returns
     -------
     int
         0 on success, 1 if a notebook failed (nothing published).
 
+    Raises
+    ------
+    ValueError
+        If ``lanes`` is not an integer in [1, 16] (before anything is run).
+
     Examples
     --------
     >>> reproduce(discover(["02"]), full=False)  # doctest: +SKIP
     0
     """
+    check_int("lanes", lanes, 1, 16)
     prepare_stage(layout, full)
     os.environ[OUTPUT_ENV] = str(layout.stage / "figures")
     total = time.perf_counter()
-    for i, nb in enumerate(notebooks, 1):
-        rel = _shown(nb)
-        print(f"[{i}/{len(notebooks)}] running {rel} ...", flush=True)
-        try:
-            elapsed = run_notebook(nb, layout.stage / "notebooks" / nb.name, layout.failed)
-        except Exception as exc:  # papermill.PapermillExecutionError and kernel failures
-            print(f"[{i}/{len(notebooks)}] FAILED {rel}: {type(exc).__name__}: "
-                  f"{str(exc).strip().splitlines()[-1] if str(exc).strip() else ''}",
-                  file=sys.stderr, flush=True)
-            print("nothing published: the committed notebooks, figures/ and README are "
-                  "unchanged", file=sys.stderr, flush=True)
-            return 1
-        print(f"[{i}/{len(notebooks)}] done    {rel} in {elapsed:.1f} s", flush=True)
-    print(f"all {len(notebooks)} notebook(s) in {time.perf_counter() - total:.1f} s")
+    pending, running = _order(notebooks), {}
+    failed = None
+    try:
+        while (pending or running) and failed is None:
+            for nb in [nb for nb in pending if _ready(nb, pending, running)]:
+                if len(running) >= lanes:
+                    break
+                pending.remove(nb)
+                print(f"running {_shown(nb)} ...", flush=True)
+                running[nb] = (_execute_in_subprocess(
+                    nb, layout.stage / "notebooks" / nb.name, layout.failed), time.perf_counter())
+            time.sleep(0.1)
+            for nb, (proc, start) in list(running.items()):
+                if proc.poll() is None:
+                    continue
+                del running[nb]
+                text = proc.stdout.read() if proc.stdout else ""
+                if proc.returncode != 0:
+                    failed = (nb, text.strip().splitlines()[-1] if text.strip() else "")
+                    break
+                print(f"done    {_shown(nb)} in {time.perf_counter() - start:.1f} s", flush=True)
+    finally:
+        for proc, _ in running.values():
+            proc.terminate()
+            proc.wait()
+    if failed is not None:
+        print(f"FAILED {_shown(failed[0])}: {failed[1]}", file=sys.stderr, flush=True)
+        print("nothing published: the committed notebooks, figures/ and README are "
+              "unchanged", file=sys.stderr, flush=True)
+        return 1
+    print(f"all {len(notebooks)} notebook(s) in {time.perf_counter() - total:.1f} s "
+          f"({lanes} lane(s))")
     changed = publish(layout, notebooks)
     print(f"published: {len(changed)} file(s) changed" + "".join(f"\n  {c}" for c in changed))
+    return 0
+
+
+def _execute_main(args: Sequence[str]) -> int:
+    """``--execute NB OUT FAILED_DIR``: one notebook, in this process (a lane of reproduce)."""
+    nb, out, failed_dir = (Path(a) for a in args)
+    try:
+        run_notebook(nb, out, failed_dir)
+    except Exception as exc:  # papermill.PapermillExecutionError and kernel failures
+        message = str(exc).strip().splitlines()[-1] if str(exc).strip() else ""
+        print(f"{type(exc).__name__}: {message}", flush=True)
+        return 1
     return 0
 
 
@@ -346,7 +433,13 @@ def main(argv: Iterable[str] | None = None) -> int:
     parser.add_argument("--list", action="store_true", help="list the selected notebooks and exit")
     parser.add_argument("--normalise-only", action="store_true",
                         help="do not execute; only normalise the selected notebooks' metadata")
+    parser.add_argument("--lanes", type=int, default=LANES,
+                        help=f"notebooks run at the same time (default {LANES})")
+    parser.add_argument("--execute", nargs=3, metavar=("NB", "OUT", "FAILED_DIR"),
+                        help=argparse.SUPPRESS)
     args = parser.parse_args(list(argv) if argv is not None else None)
+    if args.execute:
+        return _execute_main(args.execute)
 
     try:
         notebooks = discover(args.notebooks)
@@ -370,7 +463,11 @@ def main(argv: Iterable[str] | None = None) -> int:
     if removed:
         print(f"not passed to kernels: {', '.join(removed)}")
     print(f"kernel {KERNEL_NAME}: {kernel_python()}")
-    return reproduce(notebooks, full=not args.notebooks)
+    try:
+        return reproduce(notebooks, full=not args.notebooks, lanes=args.lanes)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

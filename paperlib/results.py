@@ -21,8 +21,12 @@ the honest precision of this engine, not a formatting choice.
 """
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
 import math
+import os
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -122,9 +126,29 @@ def _write(data: dict[str, Any], path: Path) -> None:
     text = json.dumps(data, indent=2, sort_keys=True) + "\n"
     if not path.exists() or path.read_text() != text:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.tmp")
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
         tmp.write_text(text)
         tmp.replace(path)
+
+
+@contextlib.contextmanager
+def _locked(path: Path) -> Iterator[None]:
+    """Exclusive lock for a read-modify-write of ``path`` (notebooks may run in parallel)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_name(f".{path.name}.lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def _merge(path: Path, update: Callable[[dict[str, Any]], None]) -> None:
+    """Apply ``update`` to the record at ``path`` under the lock and write it atomically."""
+    with _locked(path):
+        data = load(path)
+        update(data)
+        _write(data, path)
 
 
 def record(name: str, ours: float, bound: float | None = None, achieved: float | None = None,
@@ -160,17 +184,13 @@ def record(name: str, ours: float, bound: float | None = None, achieved: float |
     row = {"paper": paper, "ours": _round(ours, name), "bound": _round(bound, name),
            "achieved": _round(achieved, name), "digits": digits(name), "notebook": notebook,
            "deviation": deviation(name, ours)}
-    data = load(path)
-    data["quantities"][name] = row
-    _write(data, path)
+    _merge(path, lambda data: data["quantities"].__setitem__(name, row))
 
 
 def record_reading(reading: dict[str, Any], path: Path | None = None) -> None:
     """Store the default reading's options (``Reading.describe()``) in this run's record."""
     path = results_path() if path is None else path
-    data = load(path)
-    data["reading"] = reading
-    _write(data, path)
+    _merge(path, lambda data: data.__setitem__("reading", reading))
 
 
 #: Section-6 quantities of the paper-vs-ours table, in table order.

@@ -31,7 +31,7 @@ import sys
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
-from .figures import DATA_DIGITS
+from .figures import DATA_DIGITS, figure_digits
 from .paths import FIGURES_DIR, REPO_ROOT
 from .results import RESULTS_NAME, SPREAD_MARGIN, DEFAULT_SPREAD, SPREAD
 
@@ -162,7 +162,8 @@ def check(run_dir: Path, committed_dir: Path = FIGURES_DIR) -> list[str]:
         else:
             rtol = MODEL_RTOL if name.startswith(MODEL_NOTEBOOKS) else DESIGN_RTOL
             rtol = FIGURE_RTOL.get(name, rtol)
-            problems = compare_columns(_read(old), _read(new), rtol)
+            problems = compare_columns(_read(old), _read(new), rtol,
+                                       figure_digits(name.rsplit(".", 1)[0]))
         out += [f"figures/{name} is stale: {p}; regenerate with `{_regenerate(name)}`"
                 for p in problems]
     return out

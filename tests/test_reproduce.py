@@ -75,6 +75,8 @@ import subprocess  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 
+from pathlib import Path  # noqa: E402
+
 from paperlib import paths  # noqa: E402
 
 WRITER = """from paperlib import results
@@ -118,6 +120,7 @@ def test_successful_run_publishes_figures_record_notebooks_and_readme(tmp_path, 
     assert reproduce.reproduce(reproduce.discover((), layout.notebooks), layout) == 0
     assert (layout.figures / "01_a.csv").read_text() == "x\n0.333333\n2.0\n"
     assert not (layout.figures / "old_removed.csv").exists()     # a full run replaces figures/
+    assert not [p.name for p in layout.figures.iterdir() if p.name.startswith(".")]  # no lock
     record = json.loads((layout.figures / "results.json").read_text())
     assert record["quantities"]["mixed.gamma1"]["ours"] == 0.15  # 2 digits (results.SPREAD)
     assert "| mixed.gamma1 | 0.241 | 0.15 |" in layout.readme.read_text()
@@ -202,3 +205,20 @@ def test_misspelt_parameter_fails_before_any_output(tmp_path):
     assert proc.returncode != 0
     assert "unknown parameter(s) ['lyapunov_scal']" in proc.stdout + proc.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_lane_order_and_dependencies():
+    nbs = [Path(f"{k}_x.ipynb") for k in ("01", "02", "03", "04", "05", "06", "07")]
+    order = reproduce._order(nbs)
+    assert [p.name[:2] for p in order] == ["05", "04", "03", "01", "02", "06", "07"]
+    pending = [p for p in order if p.name[:2] in ("06", "07")]
+    assert not reproduce._ready(nbs[6], pending, running=[nbs[4]])   # 05 still running
+    assert reproduce._ready(nbs[6], pending, running=[nbs[5]])        # only 06 left
+    assert reproduce._ready(nbs[0], [], running=[])
+
+
+def test_lanes_out_of_range_fail_before_anything_runs(tmp_path, restore_output_env):
+    layout = tiny_repo(tmp_path)
+    with pytest.raises(ValueError, match=r"lanes = 0 is out of range"):
+        reproduce.reproduce(reproduce.discover((), layout.notebooks), layout, lanes=0)
+    assert not layout.stage.exists()
