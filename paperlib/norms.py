@@ -40,6 +40,7 @@ __all__ = [
     "spectral_abscissa",
     "stability_tolerance",
     "is_stable",
+    "certainly_stable_eigenvalues",
     "d_roundoff_tolerance",
     "hinf_norm",
     "h2_norm",
@@ -146,6 +147,63 @@ def stability_tolerance(sys, rtol: float = STABILITY_RTOL) -> np.ndarray:
     """
     poles = _poles(_as_statespace(sys))
     return rtol * np.maximum(1.0, np.abs(poles))
+
+
+#: Safety factor of :func:`certainly_stable_eigenvalues` over the first-order eigenvalue
+#: error bound eps ||A|| kappa (round-off of a backward-stable eigensolver).
+EIG_ERROR_SAFETY = 1e3
+
+
+def certainly_stable_eigenvalues(A) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues of ``A`` and which of them are in the open left half plane beyond round-off.
+
+    An eigenvalue counts as certainly stable when ``Re(lam) < -EIG_ERROR_SAFETY * eps *
+    ||A_b||_2 * kappa(lam)``, with ``A_b`` the diagonally balanced A and ``kappa`` the
+    eigenvalue's condition number ``||x|| ||y|| / |y^H x|`` (right and left eigenvectors).
+    The right side bounds the round-off of the computed eigenvalue, so the test is invariant
+    to the units of the state and of time (a plant scaled by 1e-6..1e6 gives the same
+    answer), unlike a threshold against ``||A||`` alone: on the 4-mode beam (||A|| = 1.5e7)
+    that threshold, 1e-9 ||A||, called the stable W_s pole at -0.01 "not stable". A defective
+    eigenvalue (a double integrator) has kappa = inf and is never certainly stable.
+
+    Used by the synthesis' PBH check (which modes need a rank test), where a false "not
+    certainly stable" only costs a rank test. It is *not* the stability test of the norms and
+    of verification (:func:`is_stable`): on the engine's beam loops, nearly coincident slow
+    poles (the W_s pole and a controller pole near -0.01) have kappa large enough that this
+    bound called a loop with spectral abscissa -0.009 uncertain (measured at alpha = 7.2 of
+    the alpha search).
+
+    Parameters
+    ----------
+    A : array_like
+        Square real matrix.
+
+    Returns
+    -------
+    eigenvalues : numpy.ndarray
+        Complex eigenvalues of the balanced ``A`` (same spectrum).
+    stable : numpy.ndarray of bool
+        Whether each is certainly in the open left half plane.
+
+    Examples
+    --------
+    >>> lam, ok = certainly_stable_eigenvalues([[-1e-12]])
+    >>> bool(ok[0])
+    True
+    >>> bool(certainly_stable_eigenvalues([[0.0, 1.0], [0.0, 0.0]])[1].any())
+    False
+    """
+    A = np.asarray(A, dtype=float)
+    if A.shape[0] == 0:
+        return np.zeros(0, dtype=complex), np.zeros(0, dtype=bool)
+    Ab, _ = sla.matrix_balance(A, permute=False)
+    lam, yl, xr = sla.eig(Ab, left=True, right=True)
+    with np.errstate(divide="ignore"):
+        dots = np.abs(np.sum(np.conj(yl) * xr, axis=0))
+        kappa = np.linalg.norm(yl, axis=0) * np.linalg.norm(xr, axis=0) / dots
+    kappa = np.where(np.isfinite(kappa), kappa, np.inf)
+    bound = EIG_ERROR_SAFETY * np.finfo(float).eps * np.linalg.norm(Ab, 2) * kappa
+    return lam, lam.real < -bound
 
 
 def is_stable(sys, margin: float = 0.0, rtol: float = STABILITY_RTOL) -> bool:

@@ -51,7 +51,7 @@ import scipy.linalg as sla
 
 from .errors import (InfeasibleError, NotStabilizableError, SolverError, SynthesisError,
                      VerificationError)
-from .norms import verify
+from .norms import certainly_stable_eigenvalues, verify
 from .validate import check_int as _check_int
 from .validate import check_positive as _check_positive
 
@@ -331,19 +331,30 @@ def _partition(P: ct.StateSpace, nmeas: int, ncon: int) -> dict[str, np.ndarray]
 
 
 def _check_stabilizable(A: np.ndarray, B2: np.ndarray, C2: np.ndarray) -> None:
-    """PBH tests on the closed right half plane: (A, B2) stabilizable, (C2, A) detectable."""
+    """PBH tests on the closed right half plane: (A, B2) stabilizable, (C2, A) detectable.
+
+    Only eigenvalues that are not certainly stable are tested
+    (:func:`paperlib.norms.certainly_stable_eigenvalues`: a round-off bound of each
+    eigenvalue, invariant to the units of state and time). The rank test runs on the
+    diagonally balanced data with a threshold relative to the blocks' own norms.
+    """
     n = A.shape[0]
-    scale = max(1.0, np.linalg.norm(A, 2))
-    for lam in np.linalg.eigvals(A):
-        if lam.real < -1e-9 * scale:
-            continue
-        M = A - lam * np.eye(n)
-        for label, block, other in (("stabilizable through u", np.hstack([M, B2]), B2),
-                                    ("detectable through y", np.vstack([M, C2]), C2)):
-            ref = max(scale, np.linalg.norm(other, 2))
-            if np.linalg.svd(block, compute_uv=False)[-1] <= 1e-10 * ref:
+    _, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
+    Ab, B2b, C2b = A * scale[None, :] / scale[:, None], B2 / scale[:, None], C2 * scale[None, :]
+    lams, stable = certainly_stable_eigenvalues(A)
+    for lam in lams[~stable]:
+        M = Ab - lam * np.eye(n)
+        for label, block in (("stabilizable through u", np.hstack([M, B2b])),
+                             ("detectable through y", np.vstack([M, C2b]))):
+            ref = max(np.linalg.norm(block, 2), np.finfo(float).tiny)
+            if np.linalg.svd(block, compute_uv=False)[-1] <= PBH_RTOL * ref:
                 raise NotStabilizableError(
                     f"the plant is not {label}: mode at s = {lam:.4g} fails the PBH test")
+
+
+#: Relative smallest singular value of [A - lam I, B2] (or [A - lam I; C2]) below which a mode
+#: is uncontrollable (unobservable); relative to the block's norm on the balanced data.
+PBH_RTOL = 1e-10
 
 
 def _balance_vector(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:

@@ -424,3 +424,89 @@ def test_verification_is_frozen():
     with pytest.raises(dataclasses.FrozenInstanceError):
         v.gamma1 = 0.0  # type: ignore[misc]
     assert "OK" in v.summary() and "slowest" in v.summary()
+
+
+# -- round-off-aware stability of single eigenvalues (scale invariant) ---------------------
+@pytest.mark.parametrize("A, expected", [
+    ([[-1e-12]], [True]),                                   # slow: 1/(1e12 s + 1)
+    ([[0.0, 1.0], [-1.0, -2e-10]], [True, True]),           # damping 1e-10
+    ([[0.0, 1.0], [0.0, 0.0]], [False, False]),             # double integrator
+    ([[-1.0, 1.0], [0.0, -1.0]], [False, False]),           # Jordan block: defective, kappa = inf
+    ([[1e-3]], [False]),
+])
+def test_certainly_stable_eigenvalues_closed_cases(A, expected):
+    _, stable = norms.certainly_stable_eigenvalues(A)
+    assert sorted(stable.tolist()) == sorted(expected)
+
+
+@pytest.mark.parametrize("scale", [1e-6, 1e-3, 1.0, 1e3, 1e6])
+def test_certainly_stable_eigenvalues_invariant_to_time_and_state_units(scale):
+    """The beam's generalized plant: A -> scale T^-1 A T (time and state units) keeps the answer."""
+    from paperlib.plant import Reading, generalized_plant
+
+    A = np.asarray(generalized_plant(Reading()).P_hinf.A)
+    T = np.diag(np.logspace(-3, 3, A.shape[0]))
+    lam0, ok0 = norms.certainly_stable_eigenvalues(A)
+    lam, ok = norms.certainly_stable_eigenvalues(scale * np.linalg.solve(T, A @ T))
+    order0, order = np.argsort(lam0.real / abs(lam0).max()), np.argsort(lam.real / abs(lam).max())
+    assert ok0[order0].tolist() == ok[order].tolist()
+    assert ok0.sum() == A.shape[0] - 2           # all but the rigid-body double integrator
+
+
+# -- H-inf / H2 norms on extreme systems against closed forms and a refined frequency search --
+def refined_peak_hinf(sys, n_grid=20000):
+    """Independent H-inf norm: sigma_max(G(jw)) on a log grid spanning the poles' range
+    (three decades beyond each end), then every local maximum refined by a bounded scalar
+    search in log w (no SLICOT)."""
+    from scipy.optimize import minimize_scalar
+
+    A, B, C, D = (np.asarray(getattr(sys, k), dtype=float) for k in "ABCD")
+    n = A.shape[0]
+
+    def sigma(w):
+        return np.linalg.norm(D + C @ np.linalg.solve(1j * w * np.eye(n) - A, B), 2)
+
+    mags = np.abs(np.linalg.eigvals(A))
+    logw = np.linspace(np.log10(mags.min()) - 3, np.log10(mags.max()) + 3, n_grid)
+    vals = np.array([sigma(10.0 ** x) for x in logw])
+    best = max(sigma(0.0), vals.max())
+    for i in np.flatnonzero((vals[1:-1] >= vals[:-2]) & (vals[1:-1] >= vals[2:])) + 1:
+        res = minimize_scalar(lambda x: -sigma(10.0 ** x), bounds=(logw[i - 1], logw[i + 1]),
+                              method="bounded", options={"xatol": 1e-12})
+        best = max(best, -res.fun)
+    return best
+
+
+EXTREME = {
+    # name: (system, closed-form H-inf norm or None, closed-form H2 norm or None)
+    # not here: 1/(s^2 + 2e-10 s + 1) and 1/(1e12 s + 1), which is_stable's absolute 1e-9
+    # floor still calls unstable (the engine issue): a scale-free test that keeps the
+    # engine's nearly coincident slow loop poles stable is not found yet
+    "tiny gain 1e-9": (ct.ss(ct.tf([1e-9], [1.0, 2e-3, 1.0])), 1e-9 / (2e-3 * np.sqrt(1 - 1e-6)), 1e-9 * np.sqrt(1 / 4e-3)),
+    "huge gain 1e9, pole 1e-3": (ct.ss(ct.tf([1e9], [1.0, 1e-3])), 1e12, 1e9 * np.sqrt(1 / 2e-3)),
+    "stiff 1e-3 .. 1e3": (ct.ss(ct.tf([1e3], [1.0, 1e3])) * ct.ss(ct.tf([1e-3], [1.0, 1e-3])), 1.0, None),
+}
+
+
+@pytest.mark.parametrize("name", sorted(EXTREME))
+def test_norms_of_extreme_systems_against_closed_forms(name):
+    sys, hinf, h2 = EXTREME[name]
+    assert norms.hinf_norm(sys) == pytest.approx(hinf, rel=1e-6)
+    if h2 is not None:
+        assert norms.h2_norm(sys) == pytest.approx(h2, rel=1e-6)
+
+
+@pytest.mark.parametrize("name", ["tiny gain 1e-9", "huge gain 1e9, pole 1e-3", "stiff 1e-3 .. 1e3"])
+def test_hinf_norm_against_a_refined_frequency_search(name):
+    sys = EXTREME[name][0]
+    assert norms.hinf_norm(sys) == pytest.approx(refined_peak_hinf(sys), rel=1e-6)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_hinf_norm_of_high_order_systems_against_a_refined_frequency_search(seed):
+    r = np.random.default_rng(seed)
+    n = 30
+    A = r.standard_normal((n, n))
+    A -= (np.max(np.linalg.eigvals(A).real) + 0.1) * np.eye(n)   # stable, margin 0.1
+    sys = ct.ss(A, r.standard_normal((n, 2)), r.standard_normal((2, n)), r.standard_normal((2, 2)))
+    assert norms.hinf_norm(sys) == pytest.approx(refined_peak_hinf(sys), rel=1e-6)

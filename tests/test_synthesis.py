@@ -644,3 +644,24 @@ def test_rigid_body_riccati_fails_lmi_solves_and_shifted_riccati_converges():
     # the infimum is not attained at eps = 0 (closed-loop pole -> 0); measured 0.26 % above
     assert d.gamma1 == pytest.approx(limit, rel=1e-2)
     assert d.gamma1_bound >= limit * (1 - 1e-3)    # no certificate below the infimum
+
+
+@pytest.mark.parametrize("time_scale", [1e-6, 1.0, 1e6])
+def test_pbh_check_invariant_to_time_units(time_scale):
+    """The PBH check gives the same verdict when time (A, B by w0; C by 1) is rescaled."""
+    for reach_u, seen_y, word in ((False, True, "stabilizable"), (True, False, "detectable")):
+        P = _augment_unstable(reach_u, seen_y)
+        Ps = ct.ss(time_scale * P.A, time_scale * P.B, P.C, P.D)
+        with pytest.raises(NotStabilizableError, match=word):
+            syn._check_stabilizable(np.asarray(Ps.A), np.asarray(Ps.B)[:, -1:], np.asarray(Ps.C)[-1:])
+    Pok = _augment_unstable(True, True)
+    Ps = ct.ss(time_scale * Pok.A, time_scale * Pok.B, Pok.C, Pok.D)
+    syn._check_stabilizable(np.asarray(Ps.A), np.asarray(Ps.B)[:, -1:], np.asarray(Ps.C)[-1:])
+
+
+def test_beam_with_four_modes_is_designed():
+    """Reading(n_modes=4): ||A|| = 1.5e7 made the old absolute-threshold PBH test call the
+    stable, unobservable W_s pole at -0.01 'not detectable'; it is a stable mode."""
+    gp = generalized_plant(Reading(n_modes=4))
+    d = hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon)
+    check_design(gp.P_hinf, d)
