@@ -319,7 +319,8 @@ def _prefix(nb: Path) -> str:
 
 
 def _order(notebooks: Sequence[Path]) -> list[Path]:
-    """Start order: what other notebooks wait for first (the critical path), longest first."""
+    """Start order: what other notebooks wait for first (the critical path), in reverse
+    number order (05, the longest, before 04 and 03), then the rest in number order."""
     blockers = {d for deps in DEPENDS.values() for d in deps}
     first = sorted((nb for nb in notebooks if _prefix(nb) in blockers), key=_prefix, reverse=True)
     return first + [nb for nb in notebooks if nb not in first]
@@ -331,10 +332,16 @@ def _ready(nb: Path, pending: Sequence[Path], running: Iterable[Path]) -> bool:
 
 
 def _execute_in_subprocess(nb: Path, out: Path, failed_dir: Path) -> subprocess.Popen:
-    """Start ``python -m paperlib.reproduce --execute NB OUT FAILED`` (one kernel per lane)."""
+    """Start ``python -m paperlib.reproduce --execute NB OUT FAILED`` (one kernel per lane).
+
+    Its output goes to ``<out>.log`` (a file, not a pipe: a pipe read only at the end could
+    fill and block the child).
+    """
     cmd = [sys.executable, "-m", "paperlib.reproduce", "--execute", str(nb), str(out),
            str(failed_dir)]
-    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with open(out.with_suffix(".log"), "w") as log:
+        return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)
 
 
 def reproduce(notebooks: Sequence[Path], layout: Layout = Layout(), full: bool = True,
@@ -393,7 +400,8 @@ def reproduce(notebooks: Sequence[Path], layout: Layout = Layout(), full: bool =
                 if proc.poll() is None:
                     continue
                 del running[nb]
-                text = proc.stdout.read() if proc.stdout else ""
+                log = (layout.stage / "notebooks" / nb.name).with_suffix(".log")
+                text = log.read_text() if log.exists() else ""
                 if proc.returncode != 0:
                     failed = (nb, text.strip().splitlines()[-1] if text.strip() else "")
                     break
