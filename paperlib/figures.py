@@ -18,9 +18,10 @@ configuration or on the date:
   are dropped; PNG: ``Software`` metadata is dropped (version independent), dpi is fixed;
 - files are rendered in memory and only rewritten when their bytes change.
 
-**The precision rule.** The data behind a figure is stored with ``digits`` significant
-digits (:data:`DATA_DIGITS` = 6 unless the notebook states fewer for data that moves more
-between machines), and the figure is *drawn from the same rounded numbers*:
+**The precision rule.** The data behind a figure is stored with :func:`figure_digits`
+significant digits (:data:`DATA_DIGITS` = 6, fewer where :data:`FIGURE_DIGITS` names a figure
+whose data moves more between machines), and the figure is *drawn from the same rounded
+numbers*:
 :func:`rounded` rounds a table once, the notebook plots its columns, and
 :func:`save_figure` refuses data that is not already rounded to its ``digits``. So a file
 changes between two machines only when a stored digit does, and a stored digit is one the
@@ -333,7 +334,7 @@ def _jsonable(value):
     return [_jsonable(v) for v in arr.tolist()]
 
 
-def write_data(name: str, data: Mapping, digits: int = DATA_DIGITS) -> Path:
+def write_data(name: str, data: Mapping, digits: int | None = None) -> Path:
     """Write the data behind figure ``name`` into the output folder; return the file path.
 
     A mapping of equal-length 1-D real columns becomes ``<name>.csv`` (header row of the keys
@@ -348,8 +349,8 @@ def write_data(name: str, data: Mapping, digits: int = DATA_DIGITS) -> Path:
         File stem (letters, digits, ``_``, ``-``, ``.``).
     data : mapping
         The numbers, already rounded with :func:`rounded` to ``digits``.
-    digits : int
-        Significant digits the data was rounded to.
+    digits : int, optional
+        Significant digits the data was rounded to; default :func:`figure_digits` of ``name``.
 
     Raises
     ------
@@ -366,7 +367,7 @@ def write_data(name: str, data: Mapping, digits: int = DATA_DIGITS) -> Path:
     _check_name(name)
     if not isinstance(data, Mapping):
         raise TypeError(f"data for figure {name!r} must be a mapping, got {type(data).__name__}")
-    digits = _check_digits(digits)
+    digits = _check_digits(figure_digits(name) if digits is None else digits)
     if not _is_rounded(data, digits):
         raise ValueError(f"data for figure {name!r} is not rounded to {digits} significant "
                          "digits: plot from paperlib.figures.rounded(data, digits) and save that")

@@ -36,12 +36,12 @@ from .reference import get
 RESULTS_NAME = "results.json"
 
 #: Largest relative spread of each recorded quantity (over its bound and achieved value)
-#: between three numerical environments, measured on the engine of 1a35b60 with
-#: ``tests/benchmark_spread.py``: the machine that committed 1a35b60, a second machine's
-#: default OpenBLAS kernel (AVX-512), and that machine with OPENBLAS_CORETYPE=Prescott,
-#: NPY_DISABLE_CPU_FEATURES down to numpy's baseline and one thread; widened to the values the
-#: engine issue reports for a fourth (mixed.gamma2 bound 0.180161). scaled.alpha is a grid
-#: value (step 0.1).
+#: between three numerical environments on the engine of 1a35b60: the values that machine
+#: committed in ``figures/results.json``, and ``tests/benchmark_spread.py`` on a second
+#: machine under its default OpenBLAS kernel (AVX-512) and under OPENBLAS_CORETYPE=Prescott
+#: with NPY_DISABLE_CPU_FEATURES down to numpy's baseline and one thread; widened to the
+#: values the engine issue reports for a fourth (mixed.gamma2 bound 0.180161). scaled.alpha
+#: is a grid value (step 0.1).
 SPREAD: dict[str, float] = {
     "hinf_alone.gamma1": 1.1e-4,
     "h2_alone.gamma2": 9.6e-4,
