@@ -125,7 +125,8 @@ def _opts_dict(options: syn.SynthesisOptions | Mapping[str, Any] | None) -> dict
 
 
 def evaluate_reading(reading: Reading, options: syn.SynthesisOptions | Mapping | None = None,
-                     which: Sequence[str] = ("hinf_alone", "h2_alone", "mixed")) -> dict[str, Any]:
+                     which: Sequence[str] = ("hinf_alone", "h2_alone", "mixed"),
+                     synthesizer: syn.Synthesizer | None = None) -> dict[str, Any]:
     """Design the section-6 controllers for ``reading`` and compare with the paper.
 
     Parameters
@@ -136,6 +137,8 @@ def evaluate_reading(reading: Reading, options: syn.SynthesisOptions | Mapping |
         defaults.
     which : sequence of str
         Subset of :data:`DESIGNS`.
+    synthesizer : paperlib.synthesis.Synthesizer, optional
+        Re-uses compiled problems over a series of readings (a fresh one by default).
 
     Returns
     -------
@@ -151,6 +154,8 @@ def evaluate_reading(reading: Reading, options: syn.SynthesisOptions | Mapping |
         raise ValueError(f"which = {tuple(which)!r}: unknown designs {unknown}, "
                          f"expected a subset of {tuple(DESIGNS)}")
     opts = _opts_dict(options)
+    owner = syn.Synthesizer() if synthesizer is None else synthesizer
+    opts["synthesizer"] = owner
     gp = generalized_plant(reading)
     strict = gp.h2_strictly_proper
     bound: dict[str, float | None] = {}

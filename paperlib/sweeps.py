@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from .synthesis import SynthesisError, h2hinfsyn_lmi, mixed_index
+from .synthesis import SynthesisError, Synthesizer, h2hinfsyn_lmi, mixed_index
 
 __all__ = ["SweepPoint", "pareto_sweep", "alpha_sweep", "refine_alpha", "successful",
            "failed", "best_point", "START_METHOD"]
@@ -126,14 +126,16 @@ _WORKER: dict[str, Any] = {}
 
 
 def _evaluate(P: Any, nmeas: int, ncon: int, nz2: int, parameter: float, a1: float, a2: float,
-              alpha: float, kwargs: dict[str, Any], design: Callable[..., Any] | None = None
-              ) -> SweepPoint:
+              alpha: float, kwargs: dict[str, Any], design: Callable[..., Any] | None = None,
+              synthesizer: Synthesizer | None = None) -> SweepPoint:
+    """One design of a sweep; ``synthesizer`` (one per process) re-uses compiled problems."""
     design = design_function if design is None else design
     start = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            d = design(P, nmeas, ncon, nz2, weights=(a1, a2), lyapunov_scale=alpha, **kwargs)
+            d = design(P, nmeas, ncon, nz2, weights=(a1, a2), lyapunov_scale=alpha,
+                       synthesizer=synthesizer, **kwargs)
             error = None
         except SynthesisError as exc:
             d, error = None, f"{type(exc).__name__}: {exc}"
@@ -176,12 +178,13 @@ def _unpack(packed: tuple) -> Any:
 def _init_worker(packed: tuple, nmeas: int, ncon: int, nz2: int, kwargs: dict[str, Any],
                  design: Callable[..., Any]) -> None:
     _WORKER.update(P=_unpack(packed), nmeas=nmeas, ncon=ncon, nz2=nz2, kwargs=kwargs,
-                   design=design)
+                   design=design, synthesizer=Synthesizer())
 
 
 def _worker_task(task: tuple[float, float, float, float]) -> SweepPoint:
     w = _WORKER
-    return _evaluate(w["P"], w["nmeas"], w["ncon"], w["nz2"], *task, w["kwargs"], w["design"])
+    return _evaluate(w["P"], w["nmeas"], w["ncon"], w["nz2"], *task, w["kwargs"], w["design"],
+                     w["synthesizer"])
 
 
 @contextlib.contextmanager
@@ -216,8 +219,9 @@ def _run_tasks(P: Any, nmeas: int, ncon: int, nz2: int,
     out: list[SweepPoint] = []
     try:
         if processes == 1 or len(tasks) <= 1:
+            owner = Synthesizer()   # compiled problems and probes shared by this run only
             for task in tasks:
-                out.append(_evaluate(P, nmeas, ncon, nz2, *task, kwargs))
+                out.append(_evaluate(P, nmeas, ncon, nz2, *task, kwargs, synthesizer=owner))
                 if bar is not None:
                     bar.update(1)
         else:
@@ -342,11 +346,13 @@ def refine_alpha(P: Any, nmeas: int, ncon: int, nz2: int, alpha0: float,
         raise ValueError(f"alpha0 = {alpha0!r} is outside the bracket {bracket!r}")
     a1, a2 = (float(w) for w in weights)
     seen: dict[float, SweepPoint] = {}
+    owner = Synthesizer()
 
     def point(alpha: float) -> SweepPoint:
         alpha = float(alpha)
         if alpha not in seen:
-            seen[alpha] = _evaluate(P, nmeas, ncon, nz2, alpha, a1, a2, alpha, design_kwargs)
+            seen[alpha] = _evaluate(P, nmeas, ncon, nz2, alpha, a1, a2, alpha, design_kwargs,
+                                    synthesizer=owner)
         return seen[alpha]
 
     def objective(alpha: float) -> float:

@@ -81,21 +81,18 @@ def main() -> None:
     for name, call in calls.items():
         st, wt = [], []
         for _ in range(RUNS):
-            synthesis._PROBE_CACHE.clear()   # every run pays its scaling probe
-            d = call()
+            d = call()                         # a fresh Synthesizer: every run compiles, probes
             st.append(d.solve_time)
             wt.append(d.wall_time)
         print(f"{name:28s} median solve_time {np.median(st):.3f} s, median wall_time "
               f"{np.median(wt):.3f} s ({RUNS} runs; first wall {wt[0]:.3f} s); {d.summary()}; "
-              f"conditioning {d.diagnostics.get('conditioning')}")
+              f"conditioning {d.info.conditioning}, certificate gap {d.info.certificate.gap:.1e}")
 
-    synthesis._PROBE_CACHE.clear()
     t0 = time.perf_counter()
     serial = [_sweep_point(a) for a in ALPHAS]
     _report_sweep("serial", serial, time.perf_counter() - t0)
 
     ctx = mp.get_context("fork")
-    synthesis._PROBE_CACHE.clear()   # the forked workers must not inherit the serial probes
     t0 = time.perf_counter()
     with ctx.Pool(2) as pool:
         par = pool.map(_sweep_point, ALPHAS, chunksize=10)

@@ -20,6 +20,7 @@ from hypothesis import strategies as st
 
 from paperlib import norms
 from paperlib import synthesis as syn
+from paperlib.synthesis import engine, lmis, options, preprocess
 from paperlib.plant import Reading, generalized_plant, regularized
 from paperlib.synthesis import (Design, InfeasibleError, NotStabilizableError, SynthesisError,
                                 h2hinfsyn_lmi, h2syn_lmi, hinfsyn_lmi)
@@ -117,7 +118,7 @@ def test_sgc_h2_optimum():
     assert d.gamma2 == pytest.approx(SGC_H2_OPT, rel=5e-3)
     assert d.gamma2_bound >= d.gamma2 * (1 - 1e-3)
     assert d.gamma2_bound == pytest.approx(SGC_H2_OPT, rel=5e-3)
-    assert d.diagnostics["nh_fixed_zero"]
+    assert d.info.nh_fixed_zero
     assert np.all(d.K.D == 0)
 
 
@@ -133,28 +134,22 @@ def test_sgc_mixed(weights):
 
 
 @pytest.mark.parametrize("call, optimum", [
-    (lambda: hinfsyn_lmi(SGC_HINF, 1, 1), lambda d: (d.gamma1, SGC_HINF_OPT)),
-    (lambda: h2syn_lmi(SGC_H2, 1, 1), lambda d: (d.gamma2, SGC_H2_OPT)),
+    (lambda o: hinfsyn_lmi(SGC_HINF, 1, 1, synthesizer=o), lambda d: (d.gamma1, SGC_HINF_OPT)),
+    (lambda o: h2syn_lmi(SGC_H2, 1, 1, synthesizer=o), lambda d: (d.gamma2, SGC_H2_OPT)),
 ])
 def test_kh_elimination_matches_full_lmi(monkeypatch, call, optimum):
     """Kh eliminated (default) and Kh kept as a variable give the same optimum: the projection
     lemma is exact and the closed-form Kh satisfies the LMI."""
-    assert syn._Structure(n=4, nw=1, nu=1, ny=1, nz_inf=2, nz2=0, nh_zero=False,
-                          d2_zero=False, mu_cap=False, conditioning=False,
-                          radius=False).eliminate_kh
-    syn._PROBE_CACHE.clear()
-    eliminated = call()
-    syn._compiled.cache_clear()
-    syn._PROBE_CACHE.clear()
-    monkeypatch.setattr(syn._Structure, "eliminate_kh", property(lambda self: False))
-    try:
-        full = call()
-        assert "Kh" in syn._compiled(syn._Structure(
-            n=SGC_HINF.nstates, nw=1, nu=1, ny=1, nz_inf=2, nz2=0, nh_zero=False,
-            d2_zero=False, mu_cap=False, conditioning=False, radius=False)).v
-    finally:
-        syn._compiled.cache_clear()
-        syn._PROBE_CACHE.clear()
+    assert lmis._Structure(n=4, nw=1, nu=1, ny=1, nz_inf=2, nz2=0, nh_zero=False,
+                           d2_zero=False, mu_cap=False, conditioning=False,
+                           radius=False).eliminate_kh
+    eliminated = call(syn.Synthesizer())
+    monkeypatch.setattr(lmis._Structure, "eliminate_kh", property(lambda self: False))
+    owner = syn.Synthesizer()
+    full = call(owner)
+    assert "Kh" in owner.problem(lmis._Structure(
+        n=SGC_HINF.nstates, nw=1, nu=1, ny=1, nz_inf=2, nz2=0, nh_zero=False,
+        d2_zero=False, mu_cap=False, conditioning=False, radius=False)).v
     (a, best), (b, _) = optimum(eliminated), optimum(full)
     assert a == pytest.approx(b, rel=2e-3)
     assert a == pytest.approx(best, rel=5e-3)
@@ -164,8 +159,8 @@ def test_kh_kept_when_two_lmis_share_it():
     """Mixed with lyapunov_scale < 1: the H-inf and the H2 Lyapunov LMIs both contain Kh."""
     s = dict(n=4, nw=1, nu=1, ny=1, nz_inf=2, nz2=3, nh_zero=False, d2_zero=False,
              mu_cap=False, conditioning=False, radius=False)
-    assert not syn._Structure(h2_lmi=True, **s).eliminate_kh
-    assert syn._Structure(h2_lmi=False, **s).eliminate_kh
+    assert not lmis._Structure(h2_lmi=True, **s).eliminate_kh
+    assert lmis._Structure(h2_lmi=False, **s).eliminate_kh
 
 
 def test_sgc_mixed_hinf_cap():
@@ -311,8 +306,8 @@ def test_not_stabilizable_raised_before_solve(monkeypatch, reach_u, seen_y, word
     def no_solve(*args, **kwargs):
         raise AssertionError("a solve was attempted")
 
-    monkeypatch.setattr(syn._Problem, "solve", no_solve)
-    monkeypatch.setattr(syn, "_compiled", no_solve)
+    monkeypatch.setattr(lmis._Problem, "solve", no_solve)
+    monkeypatch.setattr(engine.Synthesizer, "problem", no_solve)
     for call in (lambda: hinfsyn_lmi(P, 1, 1), lambda: h2syn_lmi(P, 1, 1)):
         with pytest.raises(NotStabilizableError, match=word):
             call()
@@ -396,11 +391,11 @@ def test_conditioning_stays_within_relaxation(gp, beam_hinf, design, weights):
     solver's feasibility tolerance (relative to trace X ~ 1e4 on the beam) let the beam's
     H-inf level rise 0.41 % instead of 0.2 %."""
     d = design(gp, beam_hinf)
-    dg = d.diagnostics
-    assert dg["relax_used"] == pytest.approx(syn.SynthesisOptions().relax)
+    dg = d.info
+    assert dg.relax_used == pytest.approx(syn.SynthesisOptions().relax)
     objective = weights[0] * d.gamma1_bound ** 2 + weights[1] * (d.gamma2_bound or 0.0) ** 2
-    upper = dg["optimum"] * (1 + dg["relax_used"]) * (1 + 1e-4)
-    assert dg["optimum"] * (1 - 1e-4) <= objective <= upper
+    upper = dg.certificate.primal * (1 + dg.relax_used) * (1 + 1e-4)
+    assert dg.certificate.primal * (1 - 1e-4) <= objective <= upper
 
 
 def test_fixed_x_chord_bound():
@@ -414,9 +409,9 @@ def test_fixed_x_chord_bound():
     for tag, nz in (("inf", 0), ("2", 1)):   # as _plant_values: both channels, rows or none
         values.update({f"C1_{tag}": np.ones((nz, 6)), f"D11_{tag}": np.zeros((nz, 1)),
                        f"D12_{tag}": np.ones((nz, 1))})
-    fixed, _ = syn._fixed_x_values(values, dict(X=Xf, Nh=np.zeros((1, 1))))
+    fixed, _ = lmis._fixed_x_values(values, dict(X=Xf, Nh=np.zeros((1, 1))))
     t0, Xi, Kc = fixed["t0"], fixed["Xi"], fixed["Kc"]
-    assert t0 == pytest.approx(syn.FIXED_X_T0 * np.linalg.eigvalsh(Xf)[0])
+    assert t0 == pytest.approx(options.FIXED_X_T0 * np.linalg.eigvalsh(Xf)[0])
     for t in np.linspace(0.0, t0, 7):
         gap = Xi + t * (Kc - np.eye(6)) - np.linalg.inv(Xf - t * np.eye(6))
         assert np.linalg.eigvalsh(gap)[0] >= -1e-9 * np.linalg.norm(Xi)
@@ -436,23 +431,23 @@ def test_fixed_x_stage_margin_is_certified(gp, design):
     is a true lower bound on the smallest eigenvalue of [[Y, I], [I, X]] at the returned point
     (the engine's X, Y are read through a spy on _finish)."""
     seen = {}
-    finish = syn._finish
+    finish = engine._finish
 
-    def spy(P, pl, spec, sol, status, opts, diag):
-        seen["sol"] = sol
-        return finish(P, pl, spec, sol, status, opts, diag)
+    def spy(P, pl, spec, cand, *args):
+        seen["sol"] = cand.sol
+        return finish(P, pl, spec, cand, *args)
 
-    syn._finish = spy
+    engine._finish = spy
     try:
         d = design(gp)
     finally:
-        syn._finish = finish
-    dg = d.diagnostics
-    assert dg["conditioning"] == "fixed X" and dg["attempts"] == []
+        engine._finish = finish
+    dg = d.info
+    assert dg.conditioning == "fixed X" and dg.attempts == ()
     X, Y = seen["sol"]["X"], seen["sol"]["Y"]
     n = X.shape[0]
     lmin = np.linalg.eigvalsh(np.block([[Y, np.eye(n)], [np.eye(n), X]]))[0]
-    assert 0 < dg["conditioning_margin"] <= lmin * (1 + 1e-6)
+    assert 0 < dg.conditioning_margin <= lmin * (1 + 1e-6)
 
 
 def test_fixed_x_stage_falls_back_to_x_and_y(gp, monkeypatch):
@@ -460,10 +455,10 @@ def test_fixed_x_stage_falls_back_to_x_and_y(gp, monkeypatch):
     def fail(self, values, opts):
         raise syn.SolverError("forced", status="forced_failure")
 
-    monkeypatch.setattr(syn._FixedXProblem, "solve", fail)
+    monkeypatch.setattr(lmis._FixedXProblem, "solve", fail)
     d = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(0.5, 0.5))
-    assert d.diagnostics["conditioning"] == "X and Y"
-    assert any("fixed-X" in a and "forced_failure" in a for a in d.diagnostics["attempts"])
+    assert d.info.conditioning == "X and Y"
+    assert any("fixed-X" in a and "forced_failure" in a for a in d.info.attempts)
     ref = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(0.5, 0.5), condition_fixed_x=False)
     assert d.gamma1_bound == pytest.approx(ref.gamma1_bound, rel=1e-9)
     assert d.gamma2_bound == pytest.approx(ref.gamma2_bound, rel=1e-9)
@@ -498,7 +493,6 @@ def test_sgc_deterministic():
 
 
 def _outcome(call):
-    syn._PROBE_CACHE.clear()
     try:
         d = call()
     except SynthesisError as exc:
@@ -506,25 +500,29 @@ def _outcome(call):
     return tuple(np.asarray(getattr(d.K, k)).tobytes() for k in "ABCD")
 
 
-def test_probe_cache_keyed_by_solver_options():
-    """A probe computed under other solver options is not re-used."""
-    syn._PROBE_CACHE.clear()
-    hinfsyn_lmi(SGC_HINF, 1, 1)
-    hinfsyn_lmi(SGC_HINF, 1, 1, static_regularization=1e-6)
-    assert len(syn._PROBE_CACHE) == 2
-    hinfsyn_lmi(SGC_HINF, 1, 1, condition=False)   # not a solver option of the probe
-    assert len(syn._PROBE_CACHE) == 2
+def test_probe_kept_per_solver_options():
+    """A synthesizer keeps one probe per (plant, problem, probe solver options)."""
+    owner = syn.Synthesizer()
+    hinfsyn_lmi(SGC_HINF, 1, 1, synthesizer=owner)
+    hinfsyn_lmi(SGC_HINF, 1, 1, static_regularization=1e-6, synthesizer=owner)
+    assert len(owner.probes) == 2
+    hinfsyn_lmi(SGC_HINF, 1, 1, condition=False, synthesizer=owner)  # not a probe option
+    assert len(owner.probes) == 2
 
 
 def test_result_independent_of_previous_solves():
-    """cvxpy's default warm start re-used the previous Clarabel solver object on problems
-    without chordal decomposition: random seed 18 failed verification when solved first and
-    returned a design after seed 14 had been solved. Now the history does not matter."""
-    syn._compiled.cache_clear()            # fresh cvxpy problems: no solver to re-use
+    """A design does not depend on what was solved before: on a synthesizer that already
+    solved other problems (compiled problems and probes re-used) it is bit-identical to the
+    design from a fresh one. (cvxpy's default warm start once re-used the previous Clarabel
+    solver object: random seed 18 failed verification when solved first and returned a
+    design after seed 14 had been solved.)"""
     first = _outcome(lambda: h2syn_lmi(random_plant(18, 3), 1, 1))
-    syn._compiled.cache_clear()
-    _outcome(lambda: h2syn_lmi(random_plant(14, 3), 1, 1, static_regularization=1e-6))
-    assert _outcome(lambda: h2syn_lmi(random_plant(18, 3), 1, 1)) == first
+    owner = syn.Synthesizer()
+    _outcome(lambda: h2syn_lmi(random_plant(14, 3), 1, 1, static_regularization=1e-6,
+                               synthesizer=owner))
+    _outcome(lambda: h2syn_lmi(random_plant(18, 3), 1, 1, solver_tol=1e-7, synthesizer=owner))
+    assert _outcome(lambda: h2syn_lmi(random_plant(18, 3), 1, 1, synthesizer=owner)) == first
+    assert _outcome(lambda: h2syn_lmi(random_plant(18, 3), 1, 1, synthesizer=owner)) == first
 
 
 RICCATI_SHIFTS = (1e-1, 1e-2, 1e-4)
@@ -606,7 +604,7 @@ def test_property_verified_or_typed_error(seed, n, kind):
         return
     PROPERTY_OUTCOMES.append(f"{kind}:design")
     assert d.status in ("optimal", "optimal_inaccurate")
-    assert "OK" in d.diagnostics["verification"]
+    assert "OK" in d.info.verification
 
 
 def test_property_fraction_of_designs():
@@ -653,10 +651,10 @@ def test_pbh_check_invariant_to_time_units(time_scale):
         P = _augment_unstable(reach_u, seen_y)
         Ps = ct.ss(time_scale * P.A, time_scale * P.B, P.C, P.D)
         with pytest.raises(NotStabilizableError, match=word):
-            syn._check_stabilizable(np.asarray(Ps.A), np.asarray(Ps.B)[:, -1:], np.asarray(Ps.C)[-1:])
+            preprocess._check_stabilizable(np.asarray(Ps.A), np.asarray(Ps.B)[:, -1:], np.asarray(Ps.C)[-1:])
     Pok = _augment_unstable(True, True)
     Ps = ct.ss(time_scale * Pok.A, time_scale * Pok.B, Pok.C, Pok.D)
-    syn._check_stabilizable(np.asarray(Ps.A), np.asarray(Ps.B)[:, -1:], np.asarray(Ps.C)[-1:])
+    preprocess._check_stabilizable(np.asarray(Ps.A), np.asarray(Ps.B)[:, -1:], np.asarray(Ps.C)[-1:])
 
 
 def test_beam_with_four_modes_is_designed():

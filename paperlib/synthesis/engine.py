@@ -1,0 +1,244 @@
+"""The driver: a :class:`Synthesizer` owns compiled problems and probes and runs the stages.
+
+Stages, each in its own module: preprocessing (:mod:`.preprocess`), scaling probe
+(:mod:`.scaling`), optimisation (:mod:`.lmis`, :mod:`.solver`), conditioning
+(:mod:`.conditioning`), reconstruction (:mod:`.reconstruct`) and verification on the
+original plant (:func:`paperlib.norms.verify`).
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any
+
+import control as ct
+import numpy as np
+
+from ..errors import (InfeasibleError, NotStabilizableError, SolverError, SynthesisError,
+                      VerificationError)
+from ..norms import verify
+from .conditioning import _candidates
+from .lmis import _base_structure, _FixedXProblem, _nh_zero, _Problem, _Structure, _values
+from .options import AXIS_RTOL, CAP_RTOL, MIN_WEIGHT, SynthesisOptions
+from .preprocess import _as_statespace, _Plant, _prepare, _Spec
+from .reconstruct import _reconstruct, _unscale_controller
+from .records import Certificate, Design, SynthesisInfo
+from .scaling import _scaled_by_probe
+from .solver import SolveResult, _solve_with_retries
+
+__all__ = ["Synthesizer"]
+
+
+class Synthesizer:
+    """Owner of the compiled LMI problems and of the scaling probes of a series of designs.
+
+    Designs on plants of equal dimensions re-use one compiled cvxpy problem (its data are
+    Parameters), and a probe is re-used for an identical (plant, problem, solver options)
+    key, so a sweep pays compilation and probe once. Re-use never changes a result: a
+    design from a used synthesizer equals the design from a fresh one (tested). The public
+    functions (:func:`~paperlib.synthesis.hinfsyn_lmi`, ...) use a fresh synthesizer per
+    call unless one is passed as ``synthesizer=``; nothing is kept between calls otherwise.
+
+    Examples
+    --------
+    >>> from paperlib.synthesis import Synthesizer, h2hinfsyn_lmi
+    >>> syn = Synthesizer()
+    >>> designs = [h2hinfsyn_lmi(P, 1, 1, nz2=2, weights=(a, 1 - a), synthesizer=syn)
+    ...            for a in (0.2, 0.5, 0.8)]                              # doctest: +SKIP
+    """
+
+    def __init__(self) -> None:
+        self._problems: dict[_Structure, _Problem] = {}
+        self._fixed_x: dict[_Structure, _FixedXProblem] = {}
+        self.probes: dict[bytes, tuple[float, np.ndarray | None]] = {}
+
+    def problem(self, s: _Structure) -> _Problem:
+        """The compiled problem of structure ``s`` (built on first use)."""
+        if s not in self._problems:
+            self._problems[s] = _Problem(s)
+        return self._problems[s]
+
+    def fixed_x_problem(self, s: _Structure) -> _FixedXProblem:
+        """The compiled fixed-X conditioning problem of structure ``s``."""
+        if s not in self._fixed_x:
+            self._fixed_x[s] = _FixedXProblem(s)
+        return self._fixed_x[s]
+
+    def design(self, P: Any, nmeas: int, ncon: int, spec: _Spec,
+               opts: SynthesisOptions) -> Design:
+        """Run every stage for one problem; the public functions build ``spec``.
+
+        Raises
+        ------
+        InfeasibleError, NotStabilizableError, SolverError, VerificationError
+            See :mod:`paperlib.errors`; every error carries the failed stage's status.
+        """
+        t_start = time.perf_counter()
+        from_tf = isinstance(P, ct.TransferFunction)
+        P = _as_statespace(P)
+        try:
+            pl = _prepare(P, nmeas, ncon, spec, opts)
+        except NotStabilizableError as exc:
+            if not from_tf:
+                raise
+            raise NotStabilizableError(
+                f"{exc} of the plant's realization: it was given as a transfer function and "
+                f"its minimal realization ({P.nstates} states) keeps near-cancelling copies "
+                f"of its poles that fail the test; pass a StateSpace realization instead",
+                status="transfer_function_realization") from exc
+        nh_zero, d2_zero = _nh_zero(pl, spec)
+        base = _base_structure(pl, spec, opts, nh_zero, d2_zero)
+        pspec = spec
+        if opts.probe_lyapunov_scale is not None and spec.nz_inf and spec.nz2:
+            pspec = dataclasses.replace(spec, alpha=float(opts.probe_lyapunov_scale))
+        if spec.mu_max is not None:
+            # the probe of a capped problem runs without the cap: on SGC's mixed plant the
+            # capped probe itself failed (Clarabel error) from the unscaled start
+            pspec = dataclasses.replace(pspec, mu_max=None, c_mu=MIN_WEIGHT)
+        pbase = _base_structure(pl, pspec, opts, nh_zero, d2_zero)
+        pl, it0, ts0 = _scaled_by_probe(self, pl, pspec, pbase, opts)
+        prob = self.problem(_Structure(conditioning=False, **base))
+        values = _values(pl, spec, opts)
+        try:
+            att = _solve_with_retries(prob, values, opts, "optimisation")
+        except SolverError as exc:
+            if spec.mu_max is not None:
+                self._check_cap_feasible(P, nmeas, ncon, spec, opts)
+            raise SolverError(f"{_strip_status(exc)}{_axis_hint(pl.A, pl.w0)}",
+                              status=exc.status) from exc
+        certificate = _certificate(att.result, spec, att.tol, values["objective_unit"])
+        iters, t_solve = att.iterations + it0, att.solve_time + ts0
+        sol = prob.values()
+        if spec.mu_max is not None:
+            self._check_cap_respected(P, nmeas, ncon, spec, opts, sol, pl)
+        attempts: list[str] = []
+        error: SynthesisError | None = None
+        for cand in _candidates(self, sol, att.result.status, base, values,
+                                att.result.primal, opts, att.tol, attempts):
+            iters, t_solve = iters + cand.iterations, t_solve + cand.solve_time
+            if cand.sol is None:
+                continue
+            try:
+                design = _finish(P, pl, spec, cand, opts, certificate, nh_zero)
+            except (VerificationError, SolverError) as exc:
+                attempts.append(f"relax {cand.relax:g}: {exc.status}")
+                error = exc
+                continue
+            info = dataclasses.replace(design.info, attempts=tuple(attempts))
+            return dataclasses.replace(design, iterations=iters, solve_time=t_solve,
+                                       wall_time=time.perf_counter() - t_start, info=info)
+        if error is None:
+            raise SolverError("no candidate solution could be computed: " + "; ".join(attempts),
+                              status="no_candidate")
+        raise error
+
+    def _check_cap_respected(self, P, nmeas: int, ncon: int, spec: _Spec,
+                             opts: SynthesisOptions, sol: dict, pl: _Plant) -> None:
+        """A capped optimum whose level exceeds the cap: the problem is infeasible or the
+        solve failed (Clarabel reported "optimal" at gamma1 9.60 for a cap of 8.56 on SGC's
+        mixed plant, whose H-inf optimum is 9.51)."""
+        g1 = _bound(sol, "mu", spec.nz_inf, pl.level_factor("inf"))
+        cap = float(np.sqrt(spec.mu_max))
+        if g1 <= cap * (1 + opts.verify_rtol):
+            return
+        self._check_cap_feasible(P, nmeas, ncon, spec, opts)
+        raise SolverError(f"the capped optimisation returned gamma1 {g1:.6g} above hinf_max "
+                          f"{cap:.6g}", status="hinf_max_exceeded")
+
+    def _check_cap_feasible(self, P, nmeas: int, ncon: int, spec: _Spec,
+                            opts: SynthesisOptions) -> None:
+        """After a failed capped solve: InfeasibleError if hinf_max is below the H-inf optimum.
+
+        Near an empty feasible set Clarabel stops with InsufficientProgress instead of an
+        infeasibility certificate; the H-inf optimum of the z_inf channel (same plant, no H2
+        channel) decides which it is. Returns quietly if the cap is feasible (the caller then
+        re-raises the solver failure).
+        """
+        rows = list(range(spec.nz_inf)) + list(range(P.noutputs - nmeas, P.noutputs))
+        hinf = _Spec(nz_inf=spec.nz_inf, nz2=0, c_mu=1.0, c_nu=0.0)
+        try:
+            best = self.design(P[rows, :], nmeas, ncon, hinf, opts)
+        except SynthesisError:
+            return
+        cap = float(np.sqrt(spec.mu_max))
+        if cap < best.gamma1 * (1 - opts.verify_rtol):
+            raise InfeasibleError(f"hinf_max = {cap:.6g} is below the H-inf optimum of the "
+                                  f"z_inf channel (achieved {best.gamma1:.6g})",
+                                  status="hinf_max_below_optimum")
+
+
+def _strip_status(exc: SolverError) -> str:
+    return str(exc).replace(f" [status: {exc.status}]", "")
+
+
+def _axis_hint(A: np.ndarray, w0: float) -> str:
+    """A sentence naming the plant's poles on the imaginary axis (relative test), or ''.
+
+    Undamped modes (e.g. a beam with zeta = 0) leave the LMIs without a strictly feasible
+    neighbourhood of the optimum's closed-loop damping; Clarabel then fails.
+    """
+    lam = np.linalg.eigvals(A)
+    ref = max(float(np.abs(lam).max(initial=0.0)), np.finfo(float).tiny)
+    on_axis = lam[(np.abs(lam.real) <= AXIS_RTOL * ref) & (np.abs(lam) > AXIS_RTOL * ref)]
+    if on_axis.size == 0:
+        return ""
+    freqs = sorted({float(f"{abs(w0 * p.imag):.4g}") for p in on_axis})
+    poles = ", ".join(f"+-{f:g}j" for f in freqs[:4])
+    return (f"; the plant has undamped poles on the imaginary axis (s = {poles}): add "
+            f"damping (e.g. a modal damping ratio > 0) or shift them")
+
+
+def _certificate(res: SolveResult, spec: _Spec, tol: float, unit: float) -> Certificate:
+    """The optimisation stage's primal and margin-free dual objective in user units (the
+    solver's objective times ``unit``, see :func:`~paperlib.synthesis.lmis._values`)."""
+    primal, dual = float(res.primal) * unit, float(res.dual) * unit
+    scale = abs(primal) if primal != 0 else 1.0
+    return Certificate(objective=spec.objective, primal=primal, dual=dual,
+                       gap=(primal - dual) / scale, primal_residual=res.primal_residual,
+                       dual_residual=res.dual_residual, status=res.status, solver_tol=tol)
+
+
+def _finish(P, pl: _Plant, spec: _Spec, cand, opts: SynthesisOptions,
+            certificate: Certificate, nh_zero: bool) -> Design:
+    """Reconstruct, map back and verify one candidate (raises if it fails).
+
+    Raises
+    ------
+    SolverError
+        I - XY singular (no controller can be rebuilt).
+    VerificationError
+        The closed loop is unstable, an achieved norm exceeds its bound, or the H-inf bound
+        exceeds ``hinf_max``.
+    """
+    n, nw, nu, nz, ny = pl.dims
+    sol = cand.sol
+    Ak, Bk, Ck, Dk, cond_xy = _reconstruct(pl, sol)
+    Ak, Bk, Ck, Dk = _unscale_controller(pl, Ak, Bk, Ck, Dk)
+    K = ct.ss(Ak, Bk, Ck, Dk, inputs=P.output_labels[nz:], outputs=P.input_labels[nw:], name="K")
+    g1b = _bound(sol, "mu", spec.nz_inf, pl.level_factor("inf"))
+    g2b = _bound(sol, "nu", spec.nz2, pl.level_factor("2"))
+    if spec.mu_max is not None and g1b > np.sqrt(spec.mu_max) * (1 + CAP_RTOL):
+        # a loosely converged (conditioning) point may exceed the cap within the solver's
+        # feasibility tolerance: it does not certify gamma1 <= hinf_max, try the next one
+        raise VerificationError(f"gamma1 bound {g1b:.6g} exceeds hinf_max "
+                                f"{np.sqrt(spec.mu_max):.6g}", status="hinf_max_exceeded")
+    ver = verify(P, K, nz_inf=spec.nz_inf or None, nz2=spec.nz2 or None, gamma1_bound=g1b,
+                 gamma2_bound=g2b, rtol=opts.verify_rtol,
+                 h2_strictly_proper=spec.h2_strictly_proper)
+    ver.raise_if_failed()
+    info = SynthesisInfo(
+        scaling=pl.scaling, certificate=certificate, nh_fixed_zero=nh_zero,
+        conditioning=cand.conditioning, relax_used=cand.relax, rho=cand.rho,
+        conditioning_margin=cand.margin, cond_I_minus_XY=cond_xy,
+        fastest_controller_pole=float(np.abs(np.linalg.eigvals(Ak)).max(initial=0.0)),
+        verification=ver.summary())
+    return Design(K=K, closed_loop=ver.closed_loop, gamma1_bound=g1b, gamma2_bound=g2b,
+                  gamma1=ver.gamma1, gamma2=ver.gamma2, status=cand.status, iterations=0,
+                  solve_time=0.0, wall_time=0.0, info=info)
+
+
+def _bound(sol: dict[str, np.ndarray], key: str, rows: int, factor: float) -> float | None:
+    """User-unit level sqrt(level / factor) of a channel the problem has (else None)."""
+    if not rows:
+        return None
+    return float(np.sqrt(max(float(sol[key]), 0.0) / factor))

@@ -1,0 +1,200 @@
+"""Options of the LMI engine and every tuning constant it uses (one place for each).
+
+The constants are module-level names so that a reader sees, next to each value, why it was
+chosen; the engine never changes them at run time.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..validate import check_positive as _check_positive
+
+__all__ = ["SynthesisOptions", "lmilab_options"]
+
+# --------------------------------------------------------------------------------------------
+# tuning constants (the reason for each value is next to it)
+# --------------------------------------------------------------------------------------------
+MIN_WEIGHT = 1e-6   # smallest objective weight used for a level variable (see h2hinfsyn_lmi)
+
+#: Relative smallest singular value of [A - lam I, B2] (or [A - lam I; C2]) below which a mode
+#: is uncontrollable (unobservable); relative to the block's norm on the balanced data.
+PBH_RTOL = 1e-10
+
+TIME_SCALE_RTOL = 1e-6   # poles below this times the fastest count as 0 for the time scale
+
+#: Largest coefficient of the objective as the solver sees it (levels of the normalised
+#: problem are O(1) after the probe). Clarabel stops where its residuals, relative to the
+#: iterate's size (trace(X) ~ 1e4 on the beam), meet its tolerance; the larger the
+#: objective against that, the closer to the LMI infimum it stops. Measured on the beam
+#: (H-inf, H2, mixed (0.6, 0.4)) for 0.01 .. 1e4: each decade lowered the optimum
+#: (H-inf 0.299 at 0.01, 0.1151 at 10, 0.1148 at 1e4, where a Riccati design on the plant
+#: regularized by input noise 1e-4 gives 0.11479); from 30 on the mixed design's
+#: conditioning stage failed (fallback to the optimum itself, 3-17 s instead of 1 s).
+OBJECTIVE_WEIGHT = 10.0
+
+#: Objective weights tried, in order, by the first probe solve (levels not yet O(1)).
+PROBE_WEIGHTS = (OBJECTIVE_WEIGHT, 1.0, 0.1)
+
+LEVEL_RANGE = (1e-2, 1e2)   # scaled levels mu, nu outside this range trigger a z rescaling
+XB_COND_MAX = 1e6   # cond([[Y, I], [I, X]]) above this triggers a Lyapunov balancing
+
+RETRY_TOLERANCES = (1e-6, 1e-5)   # looser Clarabel tolerances tried after a failed solve
+RETRY_REGULARIZATION = (1e-6,)    # larger static regularization tried after a failed solve
+PROBE_TOL = 1e-5                  # tolerance of the scaling probe (only X, Y, levels are used)
+PROBE_OPTIONS = ("solver_tol", "margin", "static_regularization", "max_iter",
+                 "variable_radius")   # the options a probe solve depends on (its cache key)
+
+AXIS_RTOL = 1e-9   # |Re s| <= AXIS_RTOL * max|s|: a pole named in a solver failure as undamped
+CAP_RTOL = 1e-6   # relative excess of the gamma1 bound over hinf_max that is accepted
+RELAX_LADDER = (1e-2, 3e-2, 1e-1)   # conditioning relaxations tried after a failed verification
+
+FIXED_X_T0 = 0.2   # chord end t0 of the fixed-X margin, as a fraction of the smallest eig of X
+
+
+@dataclass(frozen=True)
+class SynthesisOptions:
+    """Numerical options of the LMI engine (all keyword options of the synthesis functions).
+
+    Attributes
+    ----------
+    solver_tol : float
+        Clarabel's ``tol_feas`` and, unless ``gap_tol`` is given, ``tol_gap_abs``/``tol_gap_rel``.
+    gap_tol : float or None
+        Duality-gap tolerance alone (the LMI Toolbox's "relative accuracy"); None = solver_tol.
+    margin : float or None
+        Margin of every strict LMI (``F < 0`` is imposed as ``F <= -margin I``).
+        None means ``10 * solver_tol``, so a solver-tolerance violation cannot break strictness.
+    relax : float
+        Conditioning stage: the objective may exceed the optimum by this fraction
+        (0.002 = 0.2 %; the H-inf level then rises by at most about 0.1 %).
+    condition : bool
+        Run the conditioning stage (bounded X, Y, maximal margin of [[Y, I], [I, X]]); with an
+        H2 channel its fixed-X form first (``condition_fixed_x``).
+    condition_tol : float
+        Solver tolerance of the conditioning stage (it only needs a well-centred feasible
+        point; at 1e-8 it crept for 140-200 iterations on the beam, at 1e-6 it took ~25).
+    condition_gap_tol : float
+        Duality-gap tolerance (absolute and relative, Clarabel stops at the first met) of
+        the conditioning stage, whose objective is the margin t, while feasibility is still
+        solved to ``condition_tol``. Measured on the beam (9 designs): 17-26 iterations
+        instead of 25-51, bounds changed by less than the 0.2 % relaxation, every design
+        verified. The stage is a centring step, not an exact maximisation: on the beam t is
+        about 0.03 while Clarabel's feasibility test allows residuals of about
+        ``condition_tol`` times trace(X) ~ 1e-2, and other solver settings (chordal
+        decomposition without merging) returned points with t up to 0.13 in the same
+        relaxed set. The returned t (``conditioning_margin``) was measured 4-9 % below the
+        smallest eigenvalue of [[Y, I], [I, X]] at the returned point.
+    condition_fixed_x : bool
+        With an H2 channel, try the conditioning stage with X (and Nh) fixed at the optimum
+        first (:class:`_FixedXProblem`: Y, Mh, Lh and the levels move, an n x n margin cone,
+        trace(Y) <= the first rho factor times its value at the optimum); if it gives no
+        verified design, the stage over X and Y together follows. Kh-eliminated structures
+        only (H2 alone, mixed with lyapunov_scale >= 1). Without an H2 channel the margin
+        already shares the cone of [[Y, I], [I, X]] > 0, so there is no cone to save; on the
+        beam's H-inf design the fixed-X margin was 0.0023 against 0.011.
+    rho_factors : tuple of float
+        Conditioning stage bounds ``trace(X), trace(Y) <= rho`` with rho = factor times the
+        larger trace of X and Y at the optimum (so the optimum itself satisfies the first
+        bound), tried smallest first. X and Y are positive definite there, so the bound also
+        gives ``X, Y <= rho I``. Two linear constraints instead of two n x n semidefinite
+        cones: measured on the beam's mixed design (0.6, 0.4), together with the scaled
+        relaxed row of :func:`_relaxed_row`, 21 conditioning iterations at 24.5 ms instead
+        of 22 at 28.3 ms, cond(I - XY) 4.4e7 instead of 7.7e7.
+    minreal, balance, io_scale : bool
+        Plant preprocessing: minimal realization, diagonal (Osborne) state balancing,
+        input/output scaling of u and y. Balancing is off by default: on the beam plant built
+        from balanced weight realizations (:mod:`paperlib.plant`) it made every solve stop
+        "optimal_inaccurate" (measured, see ``tests/benchmark_synthesis.py``); the
+        realization the plant is built in matters more than a diagonal rescaling of it.
+    time_scale : float or None
+        Frequency w0 of the time scaling s = w0 s'; None picks the geometric mean of the
+        slowest and fastest nonzero plant poles; 1.0 disables it.
+    variable_radius : float or None
+        Bound on the Euclidean norm of the decision vector (the LMI Toolbox's feasibility
+        radius; None for no bound).
+    max_iter : int
+        Clarabel iteration limit.
+    static_regularization : float
+        Clarabel's ``static_regularization_constant`` (Clarabel's default, 1e-8). A failed
+        solve is retried with 1e-6 (:data:`RETRY_REGULARIZATION`). Measured on the beam's
+        mixed problem: with 1e-6 throughout, the dual residual stalled near 1e-8 and the
+        objective crept down for 70-100 iterations, stopping 4-19 % above the optimum that
+        1e-8 reaches in about 30 iterations.
+    probe_lyapunov_scale : float or None
+        Mixed problems only: take the scaling probe (z scaling and Lyapunov balancing) at this
+        Lyapunov scale instead of the design's own ``lyapunov_scale``. A sweep over the scale
+        then pays one probe per process instead of one per point (probes are cached per
+        plant and problem), deterministically. Measured on the beam, weights (0.6, 0.4),
+        12 scales in [0.1, 10], ``condition=False``: 12.3 s instead of 21.8 s; the optimum
+        changed by -0.1 % to +1.7 % (largest at alpha = 0.3; an own probe is not better
+        everywhere: at alpha = 0.1 it gave a 0.1 % higher optimum). None = own probe.
+    verify_rtol : float
+        Allowed relative excess of an achieved norm over its LMI bound (0.001 = 0.1 %).
+    accept_inaccurate : bool
+        Accept Clarabel's reduced-accuracy ("optimal_inaccurate") answers. Off by default;
+        the design is verified either way.
+    """
+
+    solver_tol: float = 1e-8
+    gap_tol: float | None = None
+    margin: float | None = None
+    relax: float = 2e-3
+    condition: bool = True
+    condition_tol: float = 1e-6
+    condition_gap_tol: float = 1e-2
+    condition_fixed_x: bool = True
+    rho_factors: tuple[float, ...] = (2.0, 1e2, 1e4)
+    minreal: bool = True
+    balance: bool = False
+    io_scale: bool = True
+    time_scale: float | None = None
+    variable_radius: float | None = None
+    max_iter: int = 200
+    static_regularization: float = 1e-8
+    probe_lyapunov_scale: float | None = None
+    verify_rtol: float = 1e-3
+    accept_inaccurate: bool = False
+
+    def __post_init__(self) -> None:
+        _check_positive("solver_tol", self.solver_tol, upper=1.0)
+        if self.gap_tol is not None:
+            _check_positive("gap_tol", self.gap_tol, upper=1.0)
+        if self.margin is not None:
+            _check_positive("margin", self.margin, allow_zero=True)
+        _check_positive("relax", self.relax, allow_zero=True, upper=1.0)
+        _check_positive("condition_gap_tol", self.condition_gap_tol, upper=1.0)
+        if not self.rho_factors or any(not np.isfinite(r) or r < 1 for r in self.rho_factors):
+            raise ValueError(f"rho_factors = {self.rho_factors!r} is out of range: allowed a "
+                             "non-empty tuple of finite values >= 1")
+        _check_positive("static_regularization", self.static_regularization, upper=1e-2)
+        _check_positive("verify_rtol", self.verify_rtol, allow_zero=True)
+        if self.time_scale is not None:
+            _check_positive("time_scale", self.time_scale)
+        if self.variable_radius is not None:
+            _check_positive("variable_radius", self.variable_radius)
+        if self.probe_lyapunov_scale is not None:
+            _check_positive("probe_lyapunov_scale", self.probe_lyapunov_scale)
+        if not isinstance(self.max_iter, (int, np.integer)) or self.max_iter < 1:
+            raise ValueError(f"max_iter = {self.max_iter!r} is out of range: allowed integer >= 1")
+
+    @property
+    def lmi_margin(self) -> float:
+        """The margin actually used for strict LMIs."""
+        return 10.0 * self.solver_tol if self.margin is None else self.margin
+
+
+def lmilab_options(**overrides: Any) -> SynthesisOptions:
+    """Options that emulate the 2005 MATLAB LMI Control Toolbox process (paper ref. [8]).
+
+    The toolbox (``hinfmix``/``mincx``) worked on the raw realization, bounded the decision
+    vector by a feasibility radius of 1e8 and stopped at a relative accuracy of 1e-2; it
+    returned the LMI bounds, without a conditioning stage.
+    """
+    base = dict(solver_tol=1e-8, gap_tol=1e-2, condition=False, minreal=False, balance=False,
+                io_scale=False, time_scale=1.0, variable_radius=1e8, accept_inaccurate=True)
+    base.update(overrides)
+    return SynthesisOptions(**base)
+

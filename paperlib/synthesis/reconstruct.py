@@ -1,0 +1,45 @@
+"""Controller reconstruction from the LMI variables (SGC 1997; paper eq. 39) and mapping back.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import SolverError
+from .preprocess import _Plant
+
+
+def _reconstruct(pl: _Plant, sol: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+    """Controller of the scaled plant from (X, Y, Kh, Lh, Mh, Nh).
+
+    With I - X Y = U V^T (balanced SVD split U = Q S^1/2, V = R S^1/2)::
+
+        Dk = Nh,  Ck = (Mh - Nh C2 Y) V^-T,  Bk = U^-1 (Lh - X B2 Nh),
+        Ak = U^-1 (Kh - X (A - B2 Nh C2) Y - Lh C2 Y - X B2 Mh) V^-T
+    """
+    A, B2, C2 = pl.A, pl.B2, pl.C2
+    X, Y, Kh, Lh, Mh, Nh = (sol[k] for k in ("X", "Y", "Kh", "Lh", "Mh", "Nh"))
+    X, Y = (X + X.T) / 2, (Y + Y.T) / 2
+    n = A.shape[0]
+    Q, sv, Rt = np.linalg.svd(np.eye(n) - X @ Y)
+    if sv[-1] <= 0 or not np.all(np.isfinite(sv)):
+        raise SolverError("I - XY is singular: controller cannot be reconstructed",
+                          status="singular_I_minus_XY")
+    U, V = Q * np.sqrt(sv), Rt.T * np.sqrt(sv)
+    Dk = Nh
+    Ck = np.linalg.solve(V, (Mh - Nh @ C2 @ Y).T).T
+    Bk = np.linalg.solve(U, Lh - X @ B2 @ Nh)
+    R = Kh - X @ (A - B2 @ Nh @ C2) @ Y - Lh @ C2 @ Y - X @ B2 @ Mh
+    Ak = np.linalg.solve(U, np.linalg.solve(V, R.T).T)
+    return Ak, Bk, Ck, Dk, float(sv[0] / sv[-1])
+
+
+def _unscale_controller(pl: _Plant, Ak, Bk, Ck, Dk) -> tuple[np.ndarray, ...]:
+    """Undo the time scaling (K(s) = K'(s / w0)) and the u/y scaling (K = Su K' Sy^-1)."""
+    w0 = pl.w0
+    r = np.sqrt(w0)
+    Ak, Bk, Ck = Ak * w0, Bk * r, Ck * r
+    Bk = Bk / pl.sy[None, :]
+    Ck = Ck * pl.su[:, None]
+    Dk = pl.su[:, None] * Dk / pl.sy[None, :]
+    return Ak, Bk, Ck, Dk
+

@@ -1,0 +1,208 @@
+"""Typed records returned by the LMI engine: the design, what the solver certified, how.
+
+Every field is set by the engine; nothing is a free-form dictionary (a misspelt field is an
+AttributeError, not a silently missing key).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import control as ct
+
+__all__ = ["Certificate", "Design", "Scaling", "SynthesisInfo", "mixed_index"]
+
+
+@dataclass(frozen=True)
+class Scaling:
+    """How the engine normalised the plant before the LMIs (all undone in the result).
+
+    States are ``x = T x'``, time ``s = w0 s'``, inputs ``w = w_scale w'``, ``u = su u'``,
+    outputs ``y = sy y'`` and ``z' = z_scale z`` (including the probe's level factor).
+
+    Attributes
+    ----------
+    states, states_minimal : int
+        States of the plant as given and of its minimal realization.
+    time_scale : float
+        w0 [rad/s].
+    w_scale : float
+        Uniform scale of the exogenous inputs (the problem is unchanged by it).
+    z_scale : float
+        Scale of z (all rows alike), including the probe's level factor.
+    u_scale, y_scale : tuple of float
+        Per-channel scales of u and y.
+    balance_range : float or None
+        max/min of the diagonal state balancing (``balance=True`` only).
+    lyapunov_balanced : bool
+        States transformed so that the probe's X and Y are equal and diagonal.
+    lyapunov_balance_cond : float or None
+        cond(T) of that transformation.
+    """
+
+    states: int
+    states_minimal: int
+    time_scale: float
+    w_scale: float
+    z_scale: float
+    u_scale: tuple[float, ...]
+    y_scale: tuple[float, ...]
+    balance_range: float | None = None
+    lyapunov_balanced: bool = False
+    lyapunov_balance_cond: float | None = None
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """The optimisation stage's primal and dual objective, in the user's units.
+
+    The objective is ``gamma1^2`` (H-inf), ``gamma2^2`` (H2) or
+    ``c1 gamma1^2 + c2 gamma2^2`` (mixed, ``c`` the weights; constrained form: ``gamma2^2``).
+
+    Attributes
+    ----------
+    objective : str
+        Which objective, in words.
+    primal : float
+        Objective at the solver's primal point (the LMIs with their margins).
+    dual : float
+        Lagrangian dual value of the LMIs *without* margins at the solver's dual point
+        (``-b0' z``, ``b0`` the margin-free constant term). It would bound the LMI optimum
+        from below for an exactly dual-feasible point; Clarabel's is feasible only to its
+        tolerance, and measured it was *above* an achieved value: by 1.9e-5 (SGC 1997
+        H-inf) and 0.3 % on the beam's H-inf problem, whose optimum is not attained. So
+        it is the solver's claim, not a rigorous certificate; ``gap`` says where the solver
+        stopped, not how far the optimum is.
+    gap : float
+        ``(primal - dual) / |primal|``.
+    primal_residual, dual_residual : float
+        Clarabel's relative primal and dual residuals at the returned point.
+    status : str
+        Solver status of the optimisation stage.
+    solver_tol : float
+        Tolerance the optimisation stage was solved to (after retries).
+    """
+
+    objective: str
+    primal: float
+    dual: float
+    gap: float
+    primal_residual: float
+    dual_residual: float
+    status: str
+    solver_tol: float
+
+
+@dataclass(frozen=True)
+class SynthesisInfo:
+    """How a design was obtained.
+
+    Attributes
+    ----------
+    scaling : Scaling
+    certificate : Certificate
+        Primal and dual objective of the optimisation stage.
+    nh_fixed_zero : bool
+        Nh fixed to 0 (D_cl = 0 on the H2 channel forced by full-rank D12, D21).
+    conditioning : str or None
+        Conditioning stage that produced the controller: "fixed X", "X and Y", or None for
+        the optimum itself.
+    relax_used : float
+        Relaxation of the objective that stage was allowed (0 for the optimum).
+    rho : float or None
+        Trace bound of that stage.
+    conditioning_margin : float or None
+        Its margin t (smallest eigenvalue bound of [[Y, I], [I, X]]).
+    cond_I_minus_XY : float
+        Condition number of I - XY at the reconstructed point.
+    fastest_controller_pole : float
+        Largest |pole| of the controller [rad/s].
+    verification : str
+        :meth:`paperlib.norms.Verification.summary` of the returned design.
+    attempts : tuple of str
+        Candidates tried before the returned one, and why each was rejected.
+    """
+
+    scaling: Scaling
+    certificate: Certificate
+    nh_fixed_zero: bool
+    conditioning: str | None
+    relax_used: float
+    rho: float | None
+    conditioning_margin: float | None
+    cond_I_minus_XY: float
+    fastest_controller_pole: float
+    verification: str
+    attempts: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Design:
+    """A verified controller and what the LMI certified about it.
+
+    Attributes
+    ----------
+    K : control.StateSpace
+        Controller, ``u = K y`` (so ``P.lft(K)`` is the closed loop).
+    closed_loop : control.StateSpace
+        Closed loop w -> z of the original plant.
+    gamma1_bound, gamma2_bound : float or None
+        H-inf and H2 levels certified by the LMI for this controller (None where not
+        applicable); the objective of the optimum itself is in ``info.certificate``.
+    gamma1, gamma2 : float or None
+        Achieved H-inf norm of the z_inf rows and H2 norm of the z_2 rows, computed from the
+        closed loop independently of the LMI (paper Remark 2).
+    status : str
+        Solver status of the stage that produced the controller.
+    iterations : int
+        Interior-point iterations, all stages.
+    solve_time : float
+        Solver time [s], all stages.
+    wall_time : float
+        Time of the whole call [s].
+    info : SynthesisInfo
+        Scaling, certificate, conditioning stage, verification summary.
+    """
+
+    K: ct.StateSpace
+    closed_loop: ct.StateSpace
+    gamma1_bound: float | None
+    gamma2_bound: float | None
+    gamma1: float | None
+    gamma2: float | None
+    status: str
+    iterations: int
+    solve_time: float
+    wall_time: float
+    info: SynthesisInfo = field(repr=False, default=None)
+
+    def summary(self) -> str:
+        """One line with bounds and achieved values side by side, and the certificate's gap.
+
+        Examples
+        --------
+        >>> d.summary()                                        # doctest: +SKIP
+        'gamma1: bound 9.51 achieved 9.5 (optimal, gap 1e-08, 40 it, 0.21 s)'
+        """
+        parts = []
+        for label, b, a in (("gamma1", self.gamma1_bound, self.gamma1),
+                            ("gamma2", self.gamma2_bound, self.gamma2)):
+            if a is not None or b is not None:
+                parts.append(f"{label}: bound {_fmt(b)} achieved {_fmt(a)}")
+        gap = "" if self.info is None else f", gap {self.info.certificate.gap:.1g}"
+        return "; ".join(parts) + (f" ({self.status}{gap}, {self.iterations} it, "
+                                   f"{self.wall_time:.2f} s)")
+
+
+def mixed_index(alpha1: float, alpha2: float, gamma1: float, gamma2: float) -> float:
+    """The paper's index alpha1 gamma1^2 + alpha2 gamma2^2 (eq. 29/34).
+
+    Examples
+    --------
+    >>> mixed_index(0.6, 0.4, 0.1, 0.2)
+    0.022000000000000006
+    """
+    return float(alpha1 * gamma1 ** 2 + alpha2 * gamma2 ** 2)
+
+
+def _fmt(x: float | None) -> str:
+    return "-" if x is None else f"{x:.6g}"

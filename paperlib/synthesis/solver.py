@@ -1,0 +1,154 @@
+"""Clarabel calls: one solve with its certificate, status checks, retries at looser settings.
+
+A solve goes through cvxpy's documented data path (``get_problem_data`` ->
+``solve_via_data`` -> ``unpack_results``) so that Clarabel's own primal and dual objective
+and residuals are kept (``Problem.solve`` drops them), and the dual point can be evaluated
+on the LMIs without their margins.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+
+from ..errors import InfeasibleError, SolverError
+from .options import RETRY_REGULARIZATION, RETRY_TOLERANCES, SynthesisOptions
+
+#: Parameters of the compiled problems that are LMI margins (zero in the certificate's dual).
+MARGIN_PARAMETERS = ("eps", "eps_x")
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """One Clarabel solve of a compiled problem.
+
+    ``primal`` and ``dual`` are the problem's objective at the primal point and the
+    Lagrangian value of the margin-free LMIs at the dual point (minimisation problems; None
+    for maximisations, whose dual the engine does not use).
+    """
+
+    status: str
+    iterations: int
+    solve_time: float
+    primal: float | None
+    dual: float | None
+    primal_residual: float
+    dual_residual: float
+
+
+def _settings(opts: SynthesisOptions) -> dict[str, Any]:
+    gap = opts.solver_tol if opts.gap_tol is None else max(opts.gap_tol, opts.solver_tol)
+    return dict(tol_gap_abs=gap, tol_gap_rel=gap, tol_feas=opts.solver_tol,
+                max_iter=int(opts.max_iter), max_threads=1,
+                static_regularization_constant=opts.static_regularization)
+
+
+def _clarabel_solve(problem: cp.Problem, params: dict, values: dict[str, Any],
+                    opts: SynthesisOptions) -> SolveResult:
+    """Set the parameter values of a compiled problem and solve it with Clarabel.
+
+    Raises
+    ------
+    SolverError
+        Clarabel raised (status "solver_error").
+    """
+    for k, val in values.items():
+        if k in params:
+            params[k].value = val
+    settings = _settings(opts)
+    try:
+        # warm_start=False: a warm start re-used the previous Clarabel solver object
+        # (``update``) when the problem had no chordal decomposition, and the result then
+        # depended on which problem was solved before (measured on random plants)
+        data, chain, inverse = problem.get_problem_data(cp.CLARABEL, solver_opts=settings)
+        raw = chain.solve_via_data(problem, data, False, False, settings)
+        problem.unpack_results(raw, chain, inverse)
+    except cp.error.SolverError as exc:
+        raise SolverError("Clarabel stopped with an internal numerical failure",
+                          status="solver_error") from exc
+    primal = dual = None
+    minimise = isinstance(problem.objective, cp.Minimize)
+    if minimise and raw.z is not None and problem.value is not None:
+        primal = float(problem.value)
+        dual = _margin_free_dual(problem, params, values, np.asarray(raw.z), settings)
+    return SolveResult(str(problem.status), int(raw.iterations), float(raw.solve_time),
+                       primal, dual, float(raw.r_prim), float(raw.r_dual))
+
+
+def _margin_free_dual(problem: cp.Problem, params: dict, values: dict, z: np.ndarray,
+                      settings: dict) -> float:
+    """-b0' z: the Lagrangian dual value at z of the problem with every LMI margin set to 0.
+
+    For ``min c'x`` s.t. ``b - A x`` in the cone K and z in the dual cone with A' z + c = 0,
+    ``c'x >= -b' z`` for every feasible x; the margins only enter b, so the same z bounds
+    the margin-free optimum by ``-b0' z`` (``b0``: b at zero margins). cvxpy's data carry no
+    constant objective offset for these problems (linear objective in the variables).
+    """
+    margins = {k: values[k] for k in MARGIN_PARAMETERS if k in params and k in values}
+    try:
+        for k in margins:
+            params[k].value = 0.0
+        data0, _, _ = problem.get_problem_data(cp.CLARABEL, solver_opts=settings)
+    finally:
+        for k, v in margins.items():
+            params[k].value = v
+    return float(-np.dot(data0["b"], z))
+
+
+def _status_check(status: str, opts: SynthesisOptions, stage: str) -> None:
+    if status == cp.OPTIMAL or (status == cp.OPTIMAL_INACCURATE and opts.accept_inaccurate):
+        return
+    if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        raise InfeasibleError(f"the LMIs of the {stage} stage are infeasible", status=status)
+    raise SolverError(f"the {stage} stage did not reach an accurate optimum", status=status)
+
+
+@dataclass(frozen=True)
+class Attempts:
+    """The accepted solve of :func:`_solve_with_retries` and the cost of every try."""
+
+    result: SolveResult
+    iterations: int
+    solve_time: float
+    tol: float
+
+
+def _solve_with_retries(prob, values: dict, opts: SynthesisOptions, stage: str) -> Attempts:
+    """Solve at ``opts.solver_tol``; on a failed or inaccurate solve retry at looser settings.
+
+    Near the feasibility edge Clarabel may stop with InsufficientProgress. A larger static
+    regularization (:data:`~paperlib.synthesis.options.RETRY_REGULARIZATION`) or a looser
+    tolerance (with the LMI margin scaled along) often converges; the design is verified
+    independently either way, so a looser solve can cost optimality but not correctness.
+
+    Raises
+    ------
+    InfeasibleError
+        The solver certified infeasibility.
+    SolverError
+        Every setting failed (the last error, with its status).
+    """
+    tols = [opts.solver_tol] + [t for t in RETRY_TOLERANCES if t > opts.solver_tol]
+    regs = [opts.static_regularization] + [r for r in RETRY_REGULARIZATION
+                                           if r > opts.static_regularization]
+    iters, t_solve, error, tries = 0, 0.0, None, 0
+    for tol, reg in ((t, r) for t in tols for r in regs):
+        tries += 1
+        o = dataclasses.replace(opts, solver_tol=tol, static_regularization=reg)
+        values["eps"] = o.lmi_margin
+        try:
+            res = prob.solve(values, o)
+            iters, t_solve = iters + res.iterations, t_solve + res.solve_time
+            _status_check(res.status, o, stage)
+            return Attempts(res, iters, t_solve, tol)
+        except InfeasibleError:
+            raise
+        except SolverError as exc:
+            error = exc
+    msg = str(error).replace(f" [status: {error.status}]", "")
+    raise SolverError(f"the {stage} stage failed at all {tries} solver settings tried "
+                      f"(tolerances {tols}, regularizations {regs}); the last: {msg}",
+                      status=error.status) from error

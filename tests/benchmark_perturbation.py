@@ -1,0 +1,103 @@
+"""How much a 1e-10 relative perturbation of the plant data moves the beam designs (not a test).
+
+Run: ``.venv/bin/python tests/benchmark_perturbation.py [seeds]`` (default 10 seeds).
+
+Every nonzero entry of A, B, C, D of the generalized plant is multiplied by
+``1 + 1e-10 * N(0, 1)`` (seeded). For each design of notebooks 03-06 (H-inf alone, H2 alone,
+mixed (0.6, 0.4), scaled Lyapunov at alpha = 0.8 with the sweep's shared probe), the script
+prints the largest relative change over the seeds of: the LMI optimum (certificate primal),
+the controller's bounds, the achieved norms, the closed-loop poles (each pole matched to the
+nearest unperturbed one, relative to its magnitude) and, for the scaled design (notebook
+06's controller), the step metrics of the nominal beam. Issue #10's goal: < 1e-6 for bounds
+and norms, < 1e-4 for poles, < 1e-3 for step metrics.
+"""
+from __future__ import annotations
+
+import sys
+import warnings
+
+import control as ct
+import numpy as np
+
+from paperlib.plant import Reading, generalized_plant
+from paperlib.simulation import simulate_step, step_metrics
+from paperlib.synthesis import h2hinfsyn_lmi, h2syn_lmi, hinfsyn_lmi
+
+RTOL = 1e-10
+STEP_KEYS = ("overshoot", "settling_time", "rise_time")
+
+
+def perturbed(P: ct.StateSpace, seed: int) -> ct.StateSpace:
+    rng = np.random.default_rng(seed)
+    mats = []
+    for M in (P.A, P.B, P.C, P.D):
+        M = np.asarray(M, dtype=float)
+        mats.append(M * (1.0 + RTOL * rng.standard_normal(M.shape)))
+    return ct.ss(*mats, inputs=P.input_labels, outputs=P.output_labels)
+
+
+def designs(gp):
+    """name -> (plant attribute of the GeneralizedPlant, design function of that plant)."""
+    kw = dict(h2_strictly_proper=gp.h2_strictly_proper)
+    return {
+        "hinf": ("P_hinf", lambda P: hinfsyn_lmi(P, gp.nmeas, gp.ncon)),
+        "h2": ("P_h2", lambda P: h2syn_lmi(P, gp.nmeas, gp.ncon, **kw)),
+        "mixed": ("P", lambda P: h2hinfsyn_lmi(P, gp.nmeas, gp.ncon, gp.nz2,
+                                               weights=(0.6, 0.4), **kw)),
+        "scaled": ("P", lambda P: h2hinfsyn_lmi(P, gp.nmeas, gp.ncon, gp.nz2,
+                                                weights=(0.6, 0.4), lyapunov_scale=0.8,
+                                                probe_lyapunov_scale=1.0, **kw)),
+    }
+
+
+def features(d, gp) -> dict[str, np.ndarray]:
+    out = {"optimum": np.array([d.info.certificate.primal]),
+           "bounds": np.array([v for v in (d.gamma1_bound, d.gamma2_bound) if v is not None]),
+           "achieved": np.array([v for v in (d.gamma1, d.gamma2) if v is not None]),
+           "poles": np.asarray(d.closed_loop.poles())}
+    return out
+
+
+def step(d, gp) -> dict[str, float]:
+    t, o = simulate_step(d.K, gp.beam)
+    m = step_metrics(t, o["p_tip"], o["u"], o["w_tip"])
+    return {k: float(m[k]) for k in STEP_KEYS if k in m}
+
+
+def pole_change(p0: np.ndarray, p: np.ndarray) -> float:
+    if p0.size != p.size:
+        return float("inf")
+    worst = 0.0
+    for z in p:
+        j = int(np.argmin(np.abs(p0 - z)))
+        worst = max(worst, abs(p0[j] - z) / max(abs(p0[j]), 1e-300))
+    return worst
+
+
+def main() -> None:
+    warnings.simplefilter("ignore")
+    seeds = int(sys.argv[1]) if len(sys.argv) > 1 else 10
+    gp = generalized_plant(Reading())
+    print(f"perturbation: relative {RTOL:g} on every entry of A, B, C, D; {seeds} seeds")
+    for name, (attr, design) in designs(gp).items():
+        P = getattr(gp, attr)
+        base = design(P)
+        f0 = features(base, gp)
+        s0 = step(base, gp) if name == "scaled" else {}
+        worst = {k: 0.0 for k in f0}
+        worst_step = {k: 0.0 for k in s0}
+        for seed in range(seeds):
+            d = design(perturbed(P, seed))
+            f = features(d, gp)
+            for k in ("optimum", "bounds", "achieved"):
+                worst[k] = max(worst[k], float(np.max(np.abs(f[k] / f0[k] - 1))))
+            worst["poles"] = max(worst["poles"], pole_change(f0["poles"], f["poles"]))
+            for k, v in (step(d, gp) if s0 else {}).items():
+                worst_step[k] = max(worst_step[k], abs(v / s0[k] - 1) if s0[k] else abs(v))
+        line = ", ".join(f"{k} {v:.1e}" for k, v in worst.items())
+        steps = ", ".join(f"{k} {v:.1e}" for k, v in worst_step.items())
+        print(f"{name:7s} largest relative change: {line}" + (f"; step {steps}" if steps else ""))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,192 @@
+"""Properties of the LMI engine that do not depend on one plant: units, certificates, records.
+
+Independent references: exact scaling laws of the H-inf and H2 norms (inputs, outputs,
+states, time), the SGC 1997 Example 7 optima, and SLICOT's Riccati gamma iteration.
+"""
+from __future__ import annotations
+
+import warnings
+
+import control as ct
+import numpy as np
+import pytest
+
+from paperlib.plant import Reading, generalized_plant
+from paperlib.synthesis import (Certificate, Design, SolverError, SynthesisInfo,
+                                SynthesisOptions, Synthesizer, h2hinfsyn_lmi, h2syn_lmi,
+                                hinfsyn_lmi)
+from test_synthesis import (SGC_H2, SGC_H2_OPT, SGC_HINF, SGC_HINF_OPT, SGC_MIXED,
+                            random_plant)
+
+#: Scale invariance on regular random plants, measured (6 seeds, factors 1e-6..1e6 on w, z,
+#: u, y, x and t): H-inf optimum within 1e-7, H2 within 8.1e-5 (states) of the exact law.
+HINF_SCALE_RTOL = 1e-6
+H2_SCALE_RTOL = 2e-4
+#: The beam's optima are not attained (the rigid-body modes are zeros of w -> y on the
+#: imaginary axis) and move with round-off: measured spread over h2_input_scale 1e-6, 1, 1e6
+#: 1.1e-3 (H-inf), 3e-4 (H2), 6e-5 (mixed).
+BEAM_SCALE_RTOL = 3e-3
+
+
+@pytest.fixture(autouse=True)
+def _quiet():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        yield
+
+
+def _scaled(P: ct.StateSpace, cw=1.0, cz=1.0, cu=1.0, cy=1.0, cx=1.0, ctime=1.0) -> ct.StateSpace:
+    """P with w, z, u, y multiplied by the factors, x = cx x' and time t = ctime t'."""
+    nw, nz = P.ninputs - 1, P.noutputs - 1
+    Si = np.diag([cw] * nw + [cu])
+    So = np.diag([cz] * nz + [cy])
+    A, B, C, D = (np.asarray(getattr(P, k)) for k in "ABCD")
+    return ct.ss(A * ctime, B @ Si / cx * ctime, cx * So @ C, So @ D @ Si)
+
+
+SCALINGS = {   # factor c -> (keyword, exact factor of the level gamma)
+    "w": lambda c: (dict(cw=c), c, c),
+    "z": lambda c: (dict(cz=c), c, c),
+    "u": lambda c: (dict(cu=c), 1.0, 1.0),
+    "y": lambda c: (dict(cy=c), 1.0, 1.0),
+    "x": lambda c: (dict(cx=c), 1.0, 1.0),
+    "t": lambda c: (dict(ctime=c), 1.0, np.sqrt(c)),   # H-inf unchanged, H2 scales sqrt(c)
+}
+
+
+@pytest.mark.parametrize("what", sorted(SCALINGS))
+@pytest.mark.parametrize("seed", [0, 3])
+@pytest.mark.parametrize("exponent", [-6, 6])
+def test_scale_invariance_random(what, seed, exponent):
+    """Scaling any of w, z, u, y, x, t by 1e-6 or 1e6 scales the optimum by the exact law."""
+    P = random_plant(seed, 4)
+    kw, f_inf, f_2 = SCALINGS[what](10.0 ** exponent)
+    Ps = _scaled(P, **kw)
+    for design, f, rtol in ((hinfsyn_lmi, f_inf, HINF_SCALE_RTOL),
+                            (h2syn_lmi, f_2, H2_SCALE_RTOL)):
+        base, d = design(P, 1, 1), design(Ps, 1, 1)
+        assert d.info.certificate.primal / f ** 2 == pytest.approx(
+            base.info.certificate.primal, rel=rtol)
+        achieved = d.gamma1 if design is hinfsyn_lmi else d.gamma2
+        ref = base.gamma1 if design is hinfsyn_lmi else base.gamma2
+        assert achieved / f == pytest.approx(ref, rel=1e-2)   # another point of the same set
+
+
+@pytest.mark.parametrize("scale", [1e-6, 1e6])
+def test_beam_input_scale(scale):
+    """The beam with every exogenous input scaled (Reading(h2_input_scale)): the optimum and
+    achieved levels scale by the factor. Before the normalisation of w and z, 1e-6 gave a
+    verified design 137 times above the optimum and 1e6 a false InfeasibleError."""
+    gp, gs = generalized_plant(Reading()), generalized_plant(Reading(h2_input_scale=scale))
+    for P, Ps in ((gp.P_hinf, gs.P_hinf),):
+        base, d = hinfsyn_lmi(P, gp.nmeas, gp.ncon), hinfsyn_lmi(Ps, gs.nmeas, gs.ncon)
+        assert d.info.certificate.primal / scale ** 2 == pytest.approx(
+            base.info.certificate.primal, rel=BEAM_SCALE_RTOL)
+        assert d.gamma1 / scale == pytest.approx(base.gamma1, rel=BEAM_SCALE_RTOL)
+    kw = dict(weights=(0.6, 0.4), h2_strictly_proper=True)
+    base = h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, gp.nz2, **kw)
+    d = h2hinfsyn_lmi(gs.P, gs.nmeas, gs.ncon, gs.nz2, **kw)
+    assert d.info.certificate.primal / scale ** 2 == pytest.approx(
+        base.info.certificate.primal, rel=BEAM_SCALE_RTOL)
+
+
+#: SGC 1997 Example 7, H-inf: the loop of SLICOT's Riccati controller has the H-inf norm
+#: 9.5080855 (refined frequency search); the LMI optimum lies at or below it.
+SGC_HINF_ACHIEVED = 9.5080855
+
+
+def test_certificate_near_the_optimum():
+    """SGC 1997 Example 7: the certificate's primal and dual lie within 3e-5 of the square
+    of an achieved H-inf level (measured: primal 1.9e-5 above, with the margins of the
+    time-scaled problem), the gap below 1e-5. The dual value is the solver's: it is not a
+    rigorous lower bound (here it is above the achieved level's square by 1.9e-5)."""
+    c = hinfsyn_lmi(SGC_HINF, 1, 1).info.certificate
+    assert isinstance(c, Certificate)
+    ref = SGC_HINF_ACHIEVED ** 2
+    assert ref * (1 - 1e-9) <= c.primal <= ref * (1 + 3e-5)
+    assert c.dual == pytest.approx(ref, rel=3e-5)
+    assert 0 <= c.gap < 1e-5
+    assert np.sqrt(c.primal) == pytest.approx(SGC_HINF_OPT, abs=1e-4)
+    c2 = h2syn_lmi(SGC_H2, 1, 1).info.certificate
+    assert np.sqrt(c2.primal) == pytest.approx(SGC_H2_OPT, abs=1e-4)
+
+
+def test_certificate_below_riccati_level():
+    """Random regular plant: the dual value is no larger than the square of SLICOT's optimal
+    level (gamma iteration, accurate to 1e-3), and the primal no smaller than the dual."""
+    from test_synthesis import RICCATI_GAMMA_RTOL
+    P = random_plant(0, 4)
+    _, _, level, _ = ct.hinfsyn(P, 1, 1)
+    c = hinfsyn_lmi(P, 1, 1).info.certificate
+    assert c.dual <= (level * (1 + RICCATI_GAMMA_RTOL)) ** 2
+    assert c.primal >= c.dual * (1 - 1e-9)
+
+
+def test_nonbinding_cap_is_the_free_design():
+    """hinf_max far above the optimum: the same design as without a cap (weight 1e-6 on
+    gamma1^2). A cap of 1e6 once made the beam's design fail verification after 28 s."""
+    capped = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, hinf_max=1e6)
+    free = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(1e-6, 1 - 1e-6))
+    # the two objectives differ by 1e-6 relative; the solver's stopping point by 2.3e-5
+    assert capped.info.certificate.primal == pytest.approx(free.info.certificate.primal,
+                                                           rel=1e-4)
+    assert capped.gamma2 == pytest.approx(free.gamma2, rel=1e-2)
+    assert capped.gamma1 <= 1e6
+
+
+def test_options_object_and_overrides():
+    """``options=SynthesisOptions(...)`` and keyword options give the same design; keywords
+    override the object's fields; a wrong type or field is a TypeError before any work."""
+    a = hinfsyn_lmi(SGC_HINF, 1, 1, options=SynthesisOptions(relax=1e-2))
+    b = hinfsyn_lmi(SGC_HINF, 1, 1, relax=1e-2)
+    c = hinfsyn_lmi(SGC_HINF, 1, 1, options=SynthesisOptions(relax=0.5), relax=1e-2)
+    for d in (b, c):
+        assert np.array_equal(a.K.A, d.K.A) and np.array_equal(a.K.D, d.K.D)
+    with pytest.raises(TypeError, match="SynthesisOptions"):
+        hinfsyn_lmi(SGC_HINF, 1, 1, options={"relax": 1e-2})
+    with pytest.raises(TypeError, match="unknown synthesis option"):
+        hinfsyn_lmi(SGC_HINF, 1, 1, relx=1e-2)
+    with pytest.raises(TypeError, match="Synthesizer"):
+        hinfsyn_lmi(SGC_HINF, 1, 1, synthesizer=object())
+
+
+def test_info_is_a_typed_record():
+    """The design carries a SynthesisInfo (no free-form dictionary): a misspelt field is an
+    AttributeError, not a silently missing key."""
+    d = h2syn_lmi(SGC_H2, 1, 1)
+    assert isinstance(d, Design) and isinstance(d.info, SynthesisInfo)
+    assert d.info.conditioning in ("fixed X", "X and Y", None)
+    assert d.info.cond_I_minus_XY >= 1.0
+    assert not hasattr(d, "diagnostics")
+    with pytest.raises(AttributeError):
+        d.info.conditoning   # noqa: B018
+
+
+def test_synthesizer_shares_compiled_problems():
+    """One synthesizer compiles a structure once for a series of designs."""
+    owner = Synthesizer()
+    hinfsyn_lmi(SGC_HINF, 1, 1, synthesizer=owner)
+    n_problems = len(owner._problems)
+    hinfsyn_lmi(SGC_HINF * 2.0, 1, 1, synthesizer=owner)
+    assert len(owner._problems) == n_problems
+
+
+def test_transfer_function_plant():
+    """A transfer-function plant is realized minimally: SGC's H-inf plant given as a transfer
+    function has the optimum of its state-space form."""
+    d_tf = hinfsyn_lmi(ct.tf(SGC_HINF), 1, 1)
+    d_ss = hinfsyn_lmi(SGC_HINF, 1, 1)
+    assert d_tf.info.scaling.states_minimal == SGC_HINF.nstates
+    # another realization: the solver stops elsewhere by 2.1e-6 (measured)
+    assert d_tf.info.certificate.primal == pytest.approx(d_ss.info.certificate.primal, rel=1e-5)
+
+
+def test_undamped_plant_error_names_the_poles():
+    """zeta = 0 (undamped flexible modes): Clarabel fails; the error names the stage, the
+    settings tried and the undamped poles instead of an opaque 'Clarabel failed'."""
+    gp = generalized_plant(Reading(zeta=0.0))
+    with pytest.raises(SolverError) as info:
+        hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon)
+    msg = str(info.value)
+    assert "optimisation stage" in msg and "undamped poles" in msg and "36.41j" in msg
+    assert info.value.status == "solver_error"
