@@ -29,17 +29,24 @@ import control as ct
 import numpy as np
 import scipy.linalg as sla
 import slycot
+from scipy.optimize import minimize_scalar
 
 from paperlib.errors import VerificationError
 
 __all__ = [
     "STABILITY_RTOL",
+    "STABILITY_ROUNDOFF_FACTOR",
+    "EIG_ERROR_SAFETY",
+    "HINF_REFINE_COUNT",
+    "HINF_REFINE_WIDTH",
+    "ROBUST_STABILITY_RTOL",
     "D_ROUNDOFF_RTOL",
     "GRAMIAN_AGREEMENT_RTOL",
     "HINF_CHECK_RTOL",
     "spectral_abscissa",
     "stability_tolerance",
     "is_stable",
+    "least_damping",
     "certainly_stable_eigenvalues",
     "d_roundoff_tolerance",
     "hinf_norm",
@@ -48,22 +55,67 @@ __all__ = [
     "verify",
 ]
 
-#: Relative tolerance of the stability test: a pole counts as stable when
-#: ``Re(p) < -(margin + STABILITY_RTOL * max(1, ||A_bal||_2))``, ``A_bal`` the diagonally
-#: balanced A. 1e-9 is ~1e7 x machine epsilon: far above the eigenvalue error of a
-#: well-conditioned pole, far below the slowest genuine pole of the paper's plant (0.01 rad/s).
-STABILITY_RTOL = 1e-9
+#: Damping-ratio floor of the stability test (:func:`is_stable`): a pole counts as stable only
+#: when ``-Re(p) > STABILITY_RTOL * |p|`` (plus the round-off term below). Relative to the pole's
+#: own magnitude, so it does not change when time is rescaled. 1e-12 is 100x below the lightest
+#: damping the norms are specified for (1e-10: 1/(s^2 + 2e-10 s + 1) has a finite H-inf norm 5e9)
+#: and ~5000x above the relative round-off of a well-conditioned eigenvalue (~eps).
+STABILITY_RTOL = 1e-12
 
-#: Relative threshold under which a feedthrough D is treated as round-off in :func:`h2_norm`.
-D_ROUNDOFF_RTOL = 1e-9
+#: Round-off term of the stability test, in units of ``eps * ||A_b||_2`` (``A_b`` the diagonally
+#: balanced A): a backward-stable eigensolver returns the eigenvalues of ``A_b + E`` with
+#: ``||E|| ~ n eps ||A_b||``, so a pole closer than that to the axis cannot be told from a pole on
+#: it. 1e3 covers n up to 141 states with eigenvalue condition numbers ~10; the threshold is
+#: ``2.2e-13 ||A_b||``. It is relative to the data (time units scale it like the poles), and it
+#: replaces the former absolute floor of 1e-9 rad/s that called 1/(1e12 s + 1) unstable. On the
+#: 298 stable closed loops of tests/test_synthesis.py the smallest ``|abscissa| / ||A_b||`` is
+#: 9.2e-9 (the W_s pole at 0.01 next to controller poles at 1e6), 4e4x above it.
+STABILITY_ROUNDOFF_FACTOR = 1e3
+
+#: Smallest damping ratio ``-Re(p) / |p|`` of every closed-loop pole for :func:`verify` to call the
+#: loop *robustly* stable. A loop that passes :func:`is_stable` but has a pole with damping below
+#: 1e-6 is destabilised by a relative change of 1e-6 in one pole -- less than the accuracy of the
+#: SDP data a controller is reconstructed from -- so it is reported, not accepted. 1e-6 is 5000x
+#: below the lightest damping of any verified loop pole of this project (0.005, the beam's modal
+#: damping, on the 298 stable loops of tests/test_synthesis.py) and 1e6x above
+#: :data:`STABILITY_RTOL`. Per pole, hence invariant to the units of time and state: a scale
+#: common to all poles (``||A||``) cannot be used, stiff loops with the W_s pole at -0.01 and
+#: controller poles at 1e6 have ``|abscissa| / ||A_b||`` down to 9.2e-9.
+ROBUST_STABILITY_RTOL = 1e-6
+
+#: A feedthrough D is round-off in :func:`h2_norm` when ``max|D_ij| <= D_ROUNDOFF_RTOL *
+#: ||C (sI - A)^-1 B||_inf``: a D that small changes no frequency response of the system by
+#: more than 1e-13 relative. 1e-13 (~450 eps) covers the round-off of a closed-loop D computed
+#: as ``D11 + D12 Dk D21`` whose exact value is 0 (a few eps times the loop's gain), and it is
+#: relative to the system's own gain, so it follows the units of inputs and outputs. It is far
+#: below any genuine feedthrough: D = 1e-12 on a system of gain 1 is *not* round-off (its H2 norm
+#: is infinite). On the loops of tests/test_synthesis.py the H2-channel D is exactly 0 or 0.09.
+D_ROUNDOFF_RTOL = 1e-13
 
 #: Slack of the point-evaluation sanity check of :func:`hinf_norm` (round-off of
 #: evaluating ``G(jw)`` on an ill-conditioned realization, not the accuracy of AB13DD).
 HINF_CHECK_RTOL = 1e-5
 
+#: Number of the highest candidate frequencies (AB13DD's peak, 0, ``|Im p|`` and ``|p|`` of every
+#: pole) around which :func:`hinf_norm` maximises ``sigma_max(G(jw))`` locally. AB13DD's peak
+#: frequency comes from Hamiltonian eigenvalues accurate to ~sqrt(eps): on a 62-state loop with
+#: a mode at 1e-3 rad/s (damping 1e-4) its value was 6e-7 below the peak, whatever its tol. Four
+#: covers AB13DD's peak plus the three strongest poles at a few ms for 141 states.
+HINF_REFINE_COUNT = 4
+
+#: Half-width of the local search of :func:`hinf_norm` around a candidate, in units of the
+#: damping ratio of the nearest pole (relative frequency, on a log scale): a resonance peak has
+#: relative half-power width ~zeta and a neighbouring dynamic shifts it by less. Floor 1e-12 and
+#: ceiling 0.5 keep the search inside one decade for real or undamped-looking poles.
+HINF_REFINE_WIDTH = 8.0
+
 #: Relative disagreement between the controllability- and observability-Gramian H2 values
 #: above which :func:`h2_norm` warns and falls back to SLICOT ``AB13BD``.
 GRAMIAN_AGREEMENT_RTOL = 1e-6
+
+#: Safety factor of :func:`certainly_stable_eigenvalues` over the first-order eigenvalue
+#: error bound eps ||A|| kappa (round-off of a backward-stable eigensolver).
+EIG_ERROR_SAFETY = 1e3
 
 
 # ----------------------------------------------------------------------------------------
@@ -110,10 +162,27 @@ def _balanced(sys: ct.StateSpace) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def _poles(sys: ct.StateSpace) -> np.ndarray:
     """Eigenvalues of the balanced A (empty for a static gain)."""
+    return _poles_and_scale(sys)[0]
+
+
+def _poles_and_scale(sys: ct.StateSpace) -> tuple[np.ndarray, float]:
+    """Eigenvalues of the balanced A and ``||A_b||_2`` (the data's frequency scale)."""
     Ab, _, _ = _balanced(sys)
     if Ab.shape[0] == 0:
-        return np.zeros(0, dtype=complex)
-    return np.linalg.eigvals(Ab)
+        return np.zeros(0, dtype=complex), 0.0
+    return np.linalg.eigvals(Ab), float(np.linalg.norm(Ab, 2))
+
+
+def _check_tolerance(name: str, value, upper: float | None = None) -> float:
+    """``value`` as a float, finite and >= 0 (and < ``upper`` if given); else ValueError."""
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    if not np.isfinite(out) or out < 0.0 or (upper is not None and out >= upper):
+        allowed = f"[0, {upper:g})" if upper is not None else "[0, inf)"
+        raise ValueError(f"{name} must be finite and in {allowed}, got {value!r}")
+    return out
 
 
 # ----------------------------------------------------------------------------------------
@@ -125,33 +194,67 @@ def spectral_abscissa(sys) -> float:
     Parameters
     ----------
     sys : control.StateSpace
-        Continuous-time system.
+        Continuous-time system (a TransferFunction is converted with ``control.ss``).
 
     Returns
     -------
     float
         ``max Re(eig(A))``; ``-inf`` for a system without states.
+
+    Raises
+    ------
+    TypeError
+        ``sys`` is not a StateSpace or TransferFunction.
+    ValueError
+        Non-finite matrices or a discrete-time system.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> spectral_abscissa(ct.tf(1, [1, 3, 2]))
+    -1.0
     """
     poles = _poles(_as_statespace(sys))
     return float(np.max(poles.real)) if poles.size else float("-inf")
 
 
 def stability_tolerance(sys, rtol: float = STABILITY_RTOL) -> np.ndarray:
-    """Per-pole round-off tolerances used by :func:`is_stable`: ``rtol * max(1, |p|)``.
+    """Per-pole distances to the imaginary axis below which :func:`is_stable` says "not stable".
 
-    Each pole is judged on its own scale. A scale common to all poles (``||A||`` or the
-    spectral radius) fails on wide spectra: a Riccati controller with a pole at -2e9 would
-    make a pole at -0.7 look "unstable". The floor ``rtol`` (1e-9 rad/s) catches double
-    integrators, whose computed eigenvalues are ``+-1e-7 j`` with real parts ``~1e-12``.
-    Eigenvalues are computed on the balanced realization.
+    ``rtol * |p| + STABILITY_ROUNDOFF_FACTOR * eps * ||A_b||_2`` for each pole ``p`` of the
+    diagonally balanced ``A_b``. Both terms are relative to the data: rescaling time multiplies
+    them by the same factor as the poles, a diagonal state scaling is undone by the balancing,
+    and inputs and outputs do not enter. The first is a damping-ratio floor (each pole judged on
+    its own scale, so that a controller pole at -2e9 does not make a pole at -0.7 look
+    unstable); the second is the round-off of the eigensolver (a pole at -1e-12 next to one at
+    -2e9 is indistinguishable from 0, while the single pole of 1/(1e12 s + 1) is not).
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Continuous-time system.
+    rtol : float, default :data:`STABILITY_RTOL`
+        Damping-ratio floor.
+
+    Returns
+    -------
+    numpy.ndarray
+        One non-negative tolerance per pole (empty without states).
+
+    Raises
+    ------
+    ValueError
+        ``rtol`` negative or non-finite; non-finite matrices or a discrete-time system.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> bool(stability_tolerance(ct.ss(-1e-12, 1, 1, 0))[0] < 1e-20)
+    True
     """
-    poles = _poles(_as_statespace(sys))
-    return rtol * np.maximum(1.0, np.abs(poles))
-
-
-#: Safety factor of :func:`certainly_stable_eigenvalues` over the first-order eigenvalue
-#: error bound eps ||A|| kappa (round-off of a backward-stable eigensolver).
-EIG_ERROR_SAFETY = 1e3
+    rtol = _check_tolerance("rtol", rtol)
+    poles, scale = _poles_and_scale(_as_statespace(sys))
+    return rtol * np.abs(poles) + STABILITY_ROUNDOFF_FACTOR * np.finfo(float).eps * scale
 
 
 def certainly_stable_eigenvalues(A) -> tuple[np.ndarray, np.ndarray]:
@@ -207,61 +310,141 @@ def certainly_stable_eigenvalues(A) -> tuple[np.ndarray, np.ndarray]:
 
 
 def is_stable(sys, margin: float = 0.0, rtol: float = STABILITY_RTOL) -> bool:
-    """Whether every pole satisfies ``Re(p) < -(margin + rtol * max(1, |p|))``.
+    """Whether every pole satisfies ``Re(p) < -(margin + tol_p)``, ``tol_p`` from
+    :func:`stability_tolerance`.
 
     Parameters
     ----------
     sys : control.StateSpace
         Continuous-time system.
     margin : float, default 0.0
-        Required decay rate (rad/s). With the default, the test is strict negativity up to
-        round-off.
-    rtol : float, default :data:`STABILITY_RTOL` (1e-9)
-        Round-off allowance relative to each pole's magnitude: poles within
-        ``1e-9 * max(1, |p|)`` of the imaginary axis (double integrators, undamped modes,
-        eigenvalues computed as ``+-1e-14``) count as *not* stable. Pass ``rtol=0`` for the
-        bare test ``Re(p) < -margin``.
+        Required decay rate (rad/s, so in the system's time units). With the default, the test
+        is strict negativity up to round-off.
+    rtol : float, default :data:`STABILITY_RTOL` (1e-12)
+        Damping-ratio floor: a pole with ``-Re(p) <= rtol * |p|`` counts as not stable. The
+        round-off term ``STABILITY_ROUNDOFF_FACTOR * eps * ||A_b||`` (2.2e-13 relative to the
+        balanced A) always applies: double integrators, undamped modes and eigenvalues computed
+        as ``+-1e-14`` on an O(1) system count as *not* stable, whatever ``rtol``.
 
     Returns
     -------
     bool
-        ``True`` for a system without states.
+        ``True`` for a system without states. The answer does not change when time, states,
+        inputs or outputs are rescaled (the thresholds are relative to the data).
+
+    Raises
+    ------
+    ValueError
+        ``margin`` non-finite, ``rtol`` negative or non-finite; non-finite matrices or a
+        discrete-time system.
 
     Examples
     --------
     >>> import control as ct
     >>> is_stable(ct.ss([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0))  # double integrator
     False
+    >>> is_stable(ct.tf(1, [1e12, 1]))  # slow, but stable in any time unit
+    True
     """
+    rtol = _check_tolerance("rtol", rtol)
+    try:
+        margin = float(margin)
+    except (TypeError, ValueError):
+        raise ValueError(f"margin must be a real number, got {margin!r}") from None
+    if not np.isfinite(margin):
+        raise ValueError(f"margin must be finite, got {margin!r}")
     sys = _as_statespace(sys)
     if sys.nstates == 0:
         return True
-    poles = _poles(sys)
-    return bool(np.all(poles.real < -(margin + rtol * np.maximum(1.0, np.abs(poles)))))
+    poles, scale = _poles_and_scale(sys)
+    tol = rtol * np.abs(poles) + STABILITY_ROUNDOFF_FACTOR * np.finfo(float).eps * scale
+    return bool(np.all(poles.real < -(margin + tol)))
+
+
+def least_damping(sys) -> float:
+    """Smallest damping ratio ``-Re(p) / |p|`` over the poles (the relative stability margin).
+
+    Invariant to the units of time, states, inputs and outputs; 1 for real stable poles,
+    0 for a pole on the imaginary axis (or at 0), negative for an unstable pole.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Continuous-time system.
+
+    Returns
+    -------
+    float
+        ``inf`` for a system without states.
+
+    Raises
+    ------
+    ValueError
+        Non-finite matrices or a discrete-time system.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> round(least_damping(ct.tf(1, [1, 0.2, 1])), 12)
+    0.1
+    """
+    poles = _poles(_as_statespace(sys))
+    return _least_damping(poles)
+
+
+def _least_damping(poles: np.ndarray) -> float:
+    if not poles.size:
+        return float("inf")
+    mags = np.abs(poles)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        zeta = np.where(mags > 0, -poles.real / np.where(mags > 0, mags, 1.0), 0.0)
+    return float(np.min(zeta))
 
 
 # ----------------------------------------------------------------------------------------
 # H-infinity norm
 # ----------------------------------------------------------------------------------------
-def _sigma_max_at(sys: ct.StateSpace, omegas) -> float:
-    """Largest singular value of ``G(j w)`` over the given (finite) frequencies.
+class _Response:
+    """``sigma_max(G(jw))`` from a complex Schur form of A (one triangular solve per frequency).
 
-    A frequency at which ``j w I - A`` is singular in floating point (a stable pole within
-    round-off of the axis, e.g. -1e-12) is skipped: this is only a lower-bound check.
+    The Schur form keeps the real part of a lightly damped pole as LAPACK's 2x2
+    standardisation computes it (from the trace), so ``jw - lambda`` at the resonance is not a
+    difference of two O(1) numbers: the value at a damping 1e-10 peak is accurate to ~1e-15
+    on a modal realization, where an LU solve of ``jwI - A`` loses ~eps/zeta.
     """
-    A, B, C = _balanced(sys)
-    D = np.asarray(sys.D, dtype=float)
-    n = A.shape[0]
-    best = 0.0
-    for w in omegas:
-        if not np.isfinite(w):
-            continue
-        try:
-            G = D + (C @ np.linalg.solve(1j * w * np.eye(n) - A, B) if n else 0.0)
+
+    def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray):
+        T, Z = sla.schur(A, output="complex")
+        self.T, self.ZB, self.CZ, self.D = T, Z.conj().T @ B, C @ Z, D
+        self.n = A.shape[0]
+        self.best, self.best_w = 0.0, float("nan")
+
+    def __call__(self, w: float) -> float:
+        M = (1j * w) * np.eye(self.n) - self.T
+        try:  # LU of a triangular matrix does not pivot: this is the back substitution
+            with np.errstate(all="ignore"):
+                X = np.linalg.solve(M, self.ZB)
         except np.linalg.LinAlgError:
-            continue
-        best = max(best, float(np.linalg.norm(G, 2)))
-    return best
+            return 0.0
+        G = self.D + self.CZ @ X
+        if not np.all(np.isfinite(G)):
+            return 0.0  # w within round-off of a pole (only when not stable beyond round-off)
+        value = float(np.linalg.svd(G, compute_uv=False)[0]) if G.size else 0.0
+        if value > self.best:
+            self.best, self.best_w = value, float(w)
+        return value
+
+
+def _refine_peak(resp: _Response, w0: float, poles: np.ndarray) -> None:
+    """Maximise ``sigma_max`` on ``w0 * exp(h u)``, ``|u| <= 1``, h from the nearest pole."""
+    if not (np.isfinite(w0) and w0 > 0.0):
+        return
+    mags = np.abs(poles)
+    k = int(np.argmin(np.abs(np.log(np.maximum(mags, 1e-300) / w0))))
+    zeta = -poles[k].real / mags[k] if mags[k] > 0 else 1.0
+    h = float(np.clip(HINF_REFINE_WIDTH * zeta, 1e-12, 0.5))
+    minimize_scalar(lambda u: -resp(w0 * np.exp(h * u)), bounds=(-1.0, 1.0), method="bounded",
+                    options={"xatol": 1e-7, "maxiter": 200})
 
 
 def hinf_norm(sys, rtol: float = 1e-8) -> float:
@@ -272,31 +455,58 @@ def hinf_norm(sys, rtol: float = 1e-8) -> float:
     sys : control.StateSpace
         Continuous-time system (a TransferFunction is converted with ``control.ss``).
     rtol : float, default 1e-8
-        Relative accuracy requested from SLICOT ``AB13DD``.
+        Relative accuracy requested from SLICOT ``AB13DD`` (in (0, 1)); the returned value is
+        then refined by local maximisation, which does not depend on it.
 
     Returns
     -------
     float
         ``sup_w sigma_max(G(jw))`` if :func:`is_stable`, else ``inf``; ``sigma_max(D)`` for a
-        static gain.
+        static gain. Rescaling inputs or outputs scales it by the same factor, rescaling
+        time or states leaves it unchanged (to ~1e-12 on well-conditioned data).
 
     Raises
     ------
+    TypeError
+        ``sys`` is not a StateSpace or TransferFunction.
     ValueError
-        Non-finite matrices or a discrete-time system.
+        ``rtol`` outside (0, 1); non-finite matrices or a discrete-time system.
 
     Notes
     -----
     Remark 2 of the paper: the LMI value gamma_1 only bounds this norm; the achieved value is
-    computed here. The level-set algorithm of ``AB13DD`` (with SLICOT's own equilibration)
-    locates peaks of modes with damping 1e-3 to ~1e-10 relative, where a 1000-point grid is off by
-    percents. As a sanity check the result is compared with ``sigma_max(G(jw))`` evaluated at
-    the returned peak frequency, at 0 and at every pole's ``|Im p|`` and ``|p|``: this is a
-    lower bound of the true norm up to the round-off of the point evaluation itself (about
-    1e-6 relative on a realization with cond(T) ~ 1e8); if it exceeds the SLICOT value by more
-    than ``10 rtol + HINF_CHECK_RTOL`` (1e-5) relative a ``RuntimeWarning`` is issued and the
-    lower bound is returned (the larger, safe value for verification).
+    computed here, in four steps, all relative to the data:
+
+    1. the diagonally balanced realization is rescaled in time by the power of 2 nearest its
+       spectral radius (exact in floating point), so no tolerance inside SLICOT sees the units;
+    2. SLICOT ``AB13DD`` (Bruinsma-Steinbuch / Boyd-Balakrishnan level sets) gives a peak and
+       its frequency;
+    3. ``sigma_max(G(jw))`` is evaluated at that frequency, at 0, at infinity and at every
+       pole's ``|Im p|`` and ``|p|``, from a complex Schur form (see :class:`_Response`);
+    4. around the :data:`HINF_REFINE_COUNT` highest of these frequencies, ``sigma_max`` is
+       maximised locally over a relative width :data:`HINF_REFINE_WIDTH` times the nearest
+       pole's damping ratio. AB13DD's frequency is only as accurate as the Hamiltonian's
+       imaginary eigenvalues (~sqrt(eps)): on a 62-state system with a mode at 1e-3 rad/s,
+       damping 1e-4, its value was 6e-7 below the peak at any ``tol``; refined, 2e-9.
+
+    The result is the best point value (a lower bound of the norm up to the round-off of one
+    evaluation), or AB13DD's value if that is larger by more than :data:`HINF_CHECK_RTOL`
+    (a peak the evaluations did not reproduce). If the point value exceeds AB13DD's by more
+    than ``10 rtol + HINF_CHECK_RTOL`` (1e-5) relative, a ``RuntimeWarning`` is issued (AB13DD
+    missed a peak). Damping ratios down to 1e-10 (and below, down to :data:`STABILITY_RTOL`)
+    give finite values; their relative accuracy is ~eps/zeta unless the realization is modal.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> float(f"{hinf_norm(ct.tf(1, [1e12, 1])):.12g}")
+    1.0
+    >>> round(hinf_norm(ct.tf(1, [1, 2e-10, 1])) / 5e9, 5)   # damping 1e-10: ~eps/zeta accurate
+    1.0
     """
+    rtol = _check_tolerance("rtol", rtol, upper=1.0)
+    if rtol == 0.0:
+        raise ValueError("rtol must be positive (relative accuracy of AB13DD), got 0.0")
     sys = _as_statespace(sys)
     D = np.asarray(sys.D, dtype=float)
     if sys.nstates == 0:
@@ -307,33 +517,71 @@ def hinf_norm(sys, rtol: float = 1e-8) -> float:
         return 0.0
     A, B, C = _balanced(sys)
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    poles0 = np.linalg.eigvals(A)
+    t = 2.0 ** np.round(np.log2(np.max(np.abs(poles0))))   # exact time rescaling s = t s'
+    A, B, poles = A / t, B / t, poles0 / t
     jobd = "D" if np.any(D != 0) else "Z"
     gpeak, fpeak = slycot.ab13dd("C", "I", "S", jobd, n, m, p, A, np.eye(n), B, C, D, tol=rtol)
     gpeak = float(gpeak)
-    poles = np.linalg.eigvals(A)
-    lower = _sigma_max_at(sys, [0.0, float(fpeak), *np.abs(poles.imag), *np.abs(poles)])
-    if lower > gpeak * (1.0 + 10.0 * rtol + HINF_CHECK_RTOL):
-        warnings.warn(f"AB13DD returned {gpeak:.10g} below the point evaluation {lower:.10g}; "
-                      "returning the latter", RuntimeWarning, stacklevel=2)
-        return lower
-    return gpeak
+    resp = _Response(A, B, C, D)
+    resp.best = float(np.linalg.norm(D, 2))          # the value at infinite frequency
+    cands = np.array([0.0, float(fpeak), *np.abs(poles.imag), *np.abs(poles)])
+    cands = cands[np.isfinite(cands)]
+    values = np.array([resp(w) for w in cands])
+    top = [float(fpeak)] + [float(w) for w in cands[np.argsort(-values)] if w != fpeak]
+    for w in top[:HINF_REFINE_COUNT]:
+        _refine_peak(resp, w, poles)
+    best = resp.best
+    if best > gpeak * (1.0 + 10.0 * rtol + HINF_CHECK_RTOL):
+        warnings.warn(f"AB13DD returned {gpeak:.10g} below the point evaluation {best:.10g} "
+                      f"(at {resp.best_w * t:.10g} rad/s); returning the latter",
+                      RuntimeWarning, stacklevel=2)
+    # the refined point value is the answer (it does not depend on AB13DD's tolerance); only if
+    # AB13DD reports a peak no evaluation reproduces is its (larger, safe) value kept
+    return best if best >= gpeak * (1.0 - HINF_CHECK_RTOL) else gpeak
 
 
 # ----------------------------------------------------------------------------------------
 # H2 norm
 # ----------------------------------------------------------------------------------------
 def d_roundoff_tolerance(sys, rtol: float = D_ROUNDOFF_RTOL) -> float:
-    """Default feedthrough round-off threshold of :func:`h2_norm`.
+    """Default feedthrough round-off threshold of :func:`h2_norm`: ``rtol * ||C (sI-A)^-1 B||_inf``.
 
-    ``rtol * max(1, ||C_b||_2 ||B_b||_2 / max(1, ||A_b||_2))`` on the diagonally balanced
-    realization: the second term is a scale-aware estimate of the size of the strictly proper
-    gain, so the threshold follows the units of the system while an O(1) system gets an
-    absolute 1e-9. A closed-loop D computed as ``D11 + D12 Dk D21`` with exact zero blocks
-    (e.g. Nh fixed to 0) carries round-off of order 1e-16 x that scale.
+    The threshold is relative to the peak gain of the strictly proper part, so it follows the
+    units of inputs and outputs exactly and does not depend on those of time or states: a D at
+    or below it changes no frequency response by more than ``rtol`` relative. There is no
+    absolute floor (the former ``max(1, ...)`` made D = 1e-12 on a gain-1 system "round-off").
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Continuous-time system.
+    rtol : float, default :data:`D_ROUNDOFF_RTOL` (1e-13)
+        Relative threshold.
+
+    Returns
+    -------
+    float
+        0 for a system without states (any nonzero D is then genuine), ``inf`` if the system is
+        not :func:`is_stable` (its H2 norm is infinite anyway).
+
+    Raises
+    ------
+    ValueError
+        ``rtol`` negative or non-finite; non-finite matrices or a discrete-time system.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> float(f"{d_roundoff_tolerance(ct.ss(-1.0, 1.0, 2.0, 0.0)):.6g}")
+    2e-13
     """
-    Ab, Bb, Cb = _balanced(_as_statespace(sys))
-    norm = lambda M: float(np.linalg.norm(M, 2)) if M.size else 0.0  # noqa: E731
-    return rtol * max(1.0, norm(Cb) * norm(Bb) / max(1.0, norm(Ab)))
+    rtol = _check_tolerance("rtol", rtol)
+    sys = _as_statespace(sys)
+    if sys.nstates == 0 or sys.ninputs == 0 or sys.noutputs == 0:
+        return 0.0
+    strictly = ct.ss(sys.A, sys.B, sys.C, np.zeros_like(np.asarray(sys.D, dtype=float)))
+    return rtol * hinf_norm(strictly)
 
 
 def _gramian_traces(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[float, float]:
@@ -360,8 +608,9 @@ def h2_norm(sys, d_tol: float | None = None, strictly_proper: bool = False) -> f
     sys : control.StateSpace
         Continuous-time system (a TransferFunction is converted with ``control.ss``).
     d_tol : float, optional
-        ``max|D_ij|`` at or below this is round-off and ignored. Default
-        :func:`d_roundoff_tolerance` (1e-9 relative to the system's gain scale).
+        ``max|D_ij|`` at or below this (absolute, in the system's units) is round-off and
+        ignored. Default :func:`d_roundoff_tolerance`: ``D_ROUNDOFF_RTOL`` (1e-13) times the
+        H-inf norm of the strictly proper part.
     strictly_proper : bool, default False
         If True, ignore D whatever its size and return the H2 norm of the strictly proper part
         ``C (sI - A)^-1 B``. That is what Lemma 1 (eq. 31) of the paper bounds when its
@@ -375,8 +624,10 @@ def h2_norm(sys, d_tol: float | None = None, strictly_proper: bool = False) -> f
 
     Raises
     ------
+    TypeError
+        ``sys`` is not a StateSpace or TransferFunction.
     ValueError
-        Non-finite matrices or a discrete-time system.
+        ``d_tol`` negative or non-finite; non-finite matrices or a discrete-time system.
 
     Notes
     -----
@@ -389,18 +640,30 @@ def h2_norm(sys, d_tol: float | None = None, strictly_proper: bool = False) -> f
     a ``RuntimeWarning`` is issued and the value of SLICOT ``AB13BD`` (square-root Lyapunov on a
     coprime factorization, the method behind ``control.system_norm(sys, 2)``) is returned; it
     stays accurate (~1e-7) where the plain Gramian traces are off by a factor 25.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> round(h2_norm(ct.ss(-1.0, 1.0, 1.0, 0.0)) ** 2, 12)   # 1/(s+1): 1/2
+    0.5
+    >>> h2_norm(ct.ss(-1.0, 1.0, 1.0, 1e-12))                  # D = 1e-12 x the gain: genuine
+    inf
+    >>> round(h2_norm(ct.ss(-1.0, 1.0, 1.0, 1e-15)) ** 2, 12)  # 1e-15: round-off
+    0.5
     """
+    if d_tol is not None:
+        d_tol = _check_tolerance("d_tol", d_tol)
     sys = _as_statespace(sys)
     D = np.asarray(sys.D, dtype=float)
     d_max = float(np.max(np.abs(D))) if D.size else 0.0
-    if not strictly_proper:
-        tol = d_roundoff_tolerance(sys) if d_tol is None else float(d_tol)
-        if d_max > tol:
-            return float("inf")
     if sys.nstates == 0 or sys.ninputs == 0 or sys.noutputs == 0:
-        return 0.0
+        return 0.0 if strictly_proper or d_max <= (d_tol or 0.0) else float("inf")
     if not is_stable(sys):
         return float("inf")
+    if not strictly_proper and d_max > 0.0:
+        tol = d_roundoff_tolerance(sys) if d_tol is None else d_tol
+        if d_max > tol:
+            return float("inf")
     A, B, C = _balanced(sys)
     tc, to = _gramian_traces(A, B, C)
     value = max(tc, to)
@@ -445,6 +708,13 @@ class Verification:
         Relative slack allowed above a bound.
     closed_loop : control.StateSpace
         ``P.lft(K)`` (not part of equality or repr).
+    robustly_stable : bool or None
+        Stable and every pole's damping ratio ``-Re(p) / |p|`` at least :attr:`robust_rtol`
+        (None: not assessed, for results built without it).
+    least_damping : float
+        Smallest damping ratio over the closed-loop poles (:func:`least_damping`).
+    robust_rtol : float
+        Damping-ratio floor used for :attr:`robustly_stable` (:data:`ROBUST_STABILITY_RTOL`).
     """
 
     stable: bool
@@ -458,6 +728,9 @@ class Verification:
     gamma2_bound: float | None
     rtol: float
     closed_loop: ct.StateSpace | None = field(default=None, repr=False, compare=False)
+    robustly_stable: bool | None = None
+    least_damping: float = float("nan")
+    robust_rtol: float = ROBUST_STABILITY_RTOL
 
     @property
     def failures(self) -> tuple[str, ...]:
@@ -465,6 +738,11 @@ class Verification:
         out = []
         if not self.stable:
             out.append(f"closed loop unstable (spectral abscissa {self.spectral_abscissa:.6g})")
+        elif self.robustly_stable is False:
+            out.append(f"closed loop not robustly stable: least damping ratio -Re(p)/|p| = "
+                       f"{self.least_damping:.3g} below {self.robust_rtol:.3g} (spectral "
+                       f"abscissa {self.spectral_abscissa:.6g}, slowest pole "
+                       f"{self.slowest_pole:.6g} rad/s)")
         if _exceeds(self.gamma1, self.gamma1_bound, self.rtol):
             out.append(f"H-inf norm {self.gamma1:.6g} exceeds bound {self.gamma1_bound:.6g}")
         if _exceeds(self.gamma2, self.gamma2_bound, self.rtol):
@@ -491,6 +769,8 @@ class Verification:
             f"Closed-loop verification: {'OK' if self.ok else 'FAILED'}",
             f"  stable: {self.stable} (spectral abscissa {self.spectral_abscissa:.6g}, "
             f"{self.n_states} states)",
+            f"  robustly stable: {self.robustly_stable} (least damping ratio "
+            f"{self.least_damping:.3g}, required {self.robust_rtol:.3g})",
             f"  pole magnitudes: slowest {self.slowest_pole:.6g}, fastest {self.fastest_pole:.6g} rad/s",
             line("gamma1 (H-inf)", self.gamma1, self.gamma1_bound),
             line("gamma2 (H2)", self.gamma2, self.gamma2_bound),
@@ -498,9 +778,21 @@ class Verification:
         ])
 
     def raise_if_failed(self) -> Verification:
-        """Raise :class:`~paperlib.errors.VerificationError` unless :attr:`ok`; else return self."""
+        """Raise :class:`~paperlib.errors.VerificationError` unless :attr:`ok`; else return self.
+
+        Raises
+        ------
+        VerificationError
+            With ``status`` "unstable", "not robustly stable" or "norm exceeds bound" (the
+            first that applies) and every failure in the message.
+        """
         if not self.ok:
-            status = "unstable" if not self.stable else "norm exceeds bound"
+            if not self.stable:
+                status = "unstable"
+            elif self.robustly_stable is False:
+                status = "not robustly stable"
+            else:
+                status = "norm exceeds bound"
             raise VerificationError("; ".join(self.failures) + "\n" + self.summary(), status=status)
         return self
 
@@ -522,9 +814,22 @@ def _check_count(name: str, value: int | None, nz: int) -> None:
         raise ValueError(f"{name} must be an integer in [1, {nz}] (number of z outputs), got {value!r}")
 
 
+def _check_bound(name: str, value) -> float | None:
+    if value is None:
+        return None
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a non-negative number or None, got {value!r}") from None
+    if np.isnan(out) or out < 0.0:
+        raise ValueError(f"{name} must be a non-negative number or None, got {value!r}")
+    return out
+
+
 def verify(P, K, nz_inf: int | None = None, nz2: int | None = None,
            gamma1_bound: float | None = None, gamma2_bound: float | None = None,
-           rtol: float = 1e-3, h2_strictly_proper: bool = False) -> Verification:
+           rtol: float = 1e-3, h2_strictly_proper: bool = False,
+           robust_rtol: float = ROBUST_STABILITY_RTOL) -> Verification:
     """Close the loop ``P.lft(K)`` and compute its stability and achieved norms (Remark 2).
 
     Parameters
@@ -546,12 +851,38 @@ def verify(P, K, nz_inf: int | None = None, nz2: int | None = None,
         Relative slack allowed above a bound (the LMI solver's own accuracy).
     h2_strictly_proper : bool, default False
         Passed to :func:`h2_norm` as ``strictly_proper``.
+    robust_rtol : float, default :data:`ROBUST_STABILITY_RTOL` (1e-6)
+        Smallest damping ratio ``-Re(p) / |p|`` of every closed-loop pole for the loop to be
+        robustly stable. A loop that is stable (:func:`is_stable`) but has a pole closer than
+        that to the imaginary axis, relative to the pole's own frequency, fails verification
+        ("not robustly stable").
 
     Returns
     -------
     Verification
         Call :meth:`Verification.raise_if_failed` to turn a failure into an exception.
+
+    Raises
+    ------
+    ValueError
+        ``nz_inf`` / ``nz2`` not in ``[1, nz]``, a negative or NaN bound, ``rtol`` or
+        ``robust_rtol`` negative or non-finite; non-finite matrices or a discrete-time system.
+    TypeError
+        ``P`` or ``K`` of an unsupported type.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> P = ct.ss([[1.0]], [[1.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...           [[0.0, 0.0], [0.0, 0.1], [0.0, 0.0]])   # inputs [w, u], outputs [z1, z2, y]
+    >>> v = verify(P, -3.0, nz_inf=1, nz2=1, gamma1_bound=0.6)
+    >>> v.ok, round(v.gamma1, 9), v.robustly_stable
+    (True, 0.5, True)
     """
+    rtol = _check_tolerance("rtol", rtol)
+    robust_rtol = _check_tolerance("robust_rtol", robust_rtol)
+    gamma1_bound = _check_bound("gamma1_bound", gamma1_bound)
+    gamma2_bound = _check_bound("gamma2_bound", gamma2_bound)
     P = _as_statespace(P)
     K = _as_statespace(K if isinstance(K, (ct.StateSpace, ct.TransferFunction)) else _static(K))
     cl = P.lft(K)
@@ -568,8 +899,10 @@ def verify(P, K, nz_inf: int | None = None, nz2: int | None = None,
     gamma2 = h2_norm(_rows(cl, z2), strictly_proper=h2_strictly_proper) if want2 else None
     poles = _poles(cl)
     mags = np.abs(poles)
+    stable = is_stable(cl)
+    damping = _least_damping(poles)
     return Verification(
-        stable=is_stable(cl),
+        stable=stable,
         spectral_abscissa=spectral_abscissa(cl),
         fastest_pole=float(mags.max()) if mags.size else float("nan"),
         slowest_pole=float(mags.min()) if mags.size else float("nan"),
@@ -577,4 +910,6 @@ def verify(P, K, nz_inf: int | None = None, nz2: int | None = None,
         gamma1=gamma1, gamma2=gamma2,
         gamma1_bound=gamma1_bound, gamma2_bound=gamma2_bound,
         rtol=rtol, closed_loop=cl,
+        robustly_stable=bool(stable and damping >= robust_rtol),
+        least_damping=damping, robust_rtol=robust_rtol,
     )

@@ -106,7 +106,11 @@ def test_double_integrator_and_undamped_mode_not_stable():
 
 def test_is_stable_tolerance_and_margin():
     assert is_stable(ct.ss(ct.tf(1, [1, 0.01])))  # the W_s pole of the paper
-    assert not is_stable(ct.ss(-1e-12, 1, 1, 0))  # within round-off of the axis
+    # issue #10: thresholds are relative to the data. A lone pole at -1e-12 is 1/(1e12 s + 1)
+    # in other time units, hence stable (it was "within round-off" of an absolute 1e-9 floor);
+    # next to a pole at -1 it is within round-off of the axis relative to ||A|| (2.2e-13 ||A||).
+    assert is_stable(ct.ss(-1e-12, 1, 1, 0))
+    assert not is_stable(ct.ss(np.diag([-1.0, -1e-14]), np.ones((2, 1)), np.ones((1, 2)), 0))
     assert is_stable(ct.ss(-1e-12, 1, 1, 0), rtol=0.0)  # bare strict test
     assert not is_stable(ct.ss(1e-14, 1, 1, 0), rtol=0.0)
     fast = ct.ss(ct.tf(1, [1, 3, 2]))
