@@ -64,13 +64,18 @@ STABILITY_RTOL = 1e-12
 
 #: Round-off term of the stability test, in units of ``eps * ||A_b||_2`` (``A_b`` the diagonally
 #: balanced A): a backward-stable eigensolver returns the eigenvalues of ``A_b + E`` with
-#: ``||E|| ~ n eps ||A_b||``, so a pole closer than that to the axis cannot be told from a pole on
-#: it. 1e3 covers n up to 141 states with eigenvalue condition numbers ~10; the threshold is
-#: ``2.2e-13 ||A_b||``. It is relative to the data (time units scale it like the poles), and it
-#: replaces the former absolute floor of 1e-9 rad/s that called 1/(1e12 s + 1) unstable. On the
-#: 298 stable closed loops of tests/test_synthesis.py the smallest ``|abscissa| / ||A_b||`` is
-#: 9.2e-9 (the W_s pole at 0.01 next to controller poles at 1e6), 4e4x above it.
-STABILITY_ROUNDOFF_FACTOR = 1e3
+#: ``||E||`` a modest multiple of ``eps ||A_b||`` (O(n) in LAPACK's bound, ~sqrt(n) in practice),
+#: so a pole closer than that to the axis cannot be told from a pole on it. 100 covers
+#: ``sqrt(n)`` for n up to 141 states times an eigenvalue condition number ~8; the threshold is
+#: ``2.2e-14 ||A_b||``. It is relative to the data (time units scale it like the poles, the
+#: balancing undoes diagonal state scalings), and it replaces the former absolute floor of
+#: 1e-9 rad/s that called 1/(1e12 s + 1) unstable. On the 298 stable closed loops of
+#: tests/test_synthesis.py the smallest ``|abscissa| / ||A_b||`` is 9.2e-9 (the W_s pole at 0.01
+#: next to controller poles at 1e6), 4e5x above it; a loop with the W_s pole next to a 2e9
+#: controller pole keeps a factor 200. What it rejects: a mode at 1e-6 rad/s with damping
+#: 1e-3 next to a pole at 1e6 (real part 4.5 eps ||A||, a generic perturbation of relative size
+#: 5 eps destabilises it).
+STABILITY_ROUNDOFF_FACTOR = 100.0
 
 #: Smallest damping ratio ``-Re(p) / |p|`` of every closed-loop pole for :func:`verify` to call the
 #: loop *robustly* stable. A loop that passes :func:`is_stable` but has a pole with damping below
@@ -322,7 +327,7 @@ def is_stable(sys, margin: float = 0.0, rtol: float = STABILITY_RTOL) -> bool:
         is strict negativity up to round-off.
     rtol : float, default :data:`STABILITY_RTOL` (1e-12)
         Damping-ratio floor: a pole with ``-Re(p) <= rtol * |p|`` counts as not stable. The
-        round-off term ``STABILITY_ROUNDOFF_FACTOR * eps * ||A_b||`` (2.2e-13 relative to the
+        round-off term ``STABILITY_ROUNDOFF_FACTOR * eps * ||A_b||`` (2.2e-14 relative to the
         balanced A) always applies: double integrators, undamped modes and eigenvalues computed
         as ``+-1e-14`` on an O(1) system count as *not* stable, whatever ``rtol``.
 
@@ -405,16 +410,18 @@ def _least_damping(poles: np.ndarray) -> float:
 # H-infinity norm
 # ----------------------------------------------------------------------------------------
 class _Response:
-    """``sigma_max(G(jw))`` from a complex Schur form of A (one triangular solve per frequency).
+    """``sigma_max(G(jw))`` from a Schur form of A (one triangular solve per frequency).
 
-    The Schur form keeps the real part of a lightly damped pole as LAPACK's 2x2
-    standardisation computes it (from the trace), so ``jw - lambda`` at the resonance is not a
-    difference of two O(1) numbers: the value at a damping 1e-10 peak is accurate to ~1e-15
-    on a modal realization, where an LU solve of ``jwI - A`` loses ~eps/zeta.
+    The real Schur form, made complex by ``rsf2csf``, keeps the real part of a lightly damped
+    pole as LAPACK's 2x2 standardisation computes it (from the block's trace), so
+    ``jw - lambda`` at the resonance is not a difference of two O(1) numbers: at a damping
+    1e-10 peak on a modal realization the value is accurate to ~1e-15, where an LU solve of
+    ``jwI - A`` or the complex Schur form (``zgees``) lose ~eps/zeta (1e-6). On a companion
+    realization the eigenvalue itself is only that accurate (~1e-7 at zeta 1e-10).
     """
 
     def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray):
-        T, Z = sla.schur(A, output="complex")
+        T, Z = sla.rsf2csf(*sla.schur(A, output="real"))
         self.T, self.ZB, self.CZ, self.D = T, Z.conj().T @ B, C @ Z, D
         self.n = A.shape[0]
         self.best, self.best_w = 0.0, float("nan")
@@ -482,7 +489,7 @@ def hinf_norm(sys, rtol: float = 1e-8) -> float:
     2. SLICOT ``AB13DD`` (Bruinsma-Steinbuch / Boyd-Balakrishnan level sets) gives a peak and
        its frequency;
     3. ``sigma_max(G(jw))`` is evaluated at that frequency, at 0, at infinity and at every
-       pole's ``|Im p|`` and ``|p|``, from a complex Schur form (see :class:`_Response`);
+       pole's ``|Im p|`` and ``|p|``, from a real Schur form (see :class:`_Response`);
     4. around the :data:`HINF_REFINE_COUNT` highest of these frequencies, ``sigma_max`` is
        maximised locally over a relative width :data:`HINF_REFINE_WIDTH` times the nearest
        pole's damping ratio. AB13DD's frequency is only as accurate as the Hamiltonian's
@@ -494,7 +501,8 @@ def hinf_norm(sys, rtol: float = 1e-8) -> float:
     (a peak the evaluations did not reproduce). If the point value exceeds AB13DD's by more
     than ``10 rtol + HINF_CHECK_RTOL`` (1e-5) relative, a ``RuntimeWarning`` is issued (AB13DD
     missed a peak). Damping ratios down to 1e-10 (and below, down to :data:`STABILITY_RTOL`)
-    give finite values; their relative accuracy is ~eps/zeta unless the realization is modal.
+    give finite values, accurate to ~1e-15 on a modal realization and to the accuracy of
+    the eigenvalue's real part otherwise (~1e-7 at damping 1e-10 on a companion form).
 
     Examples
     --------

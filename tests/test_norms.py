@@ -108,9 +108,9 @@ def test_is_stable_tolerance_and_margin():
     assert is_stable(ct.ss(ct.tf(1, [1, 0.01])))  # the W_s pole of the paper
     # issue #10: thresholds are relative to the data. A lone pole at -1e-12 is 1/(1e12 s + 1)
     # in other time units, hence stable (it was "within round-off" of an absolute 1e-9 floor);
-    # next to a pole at -1 it is within round-off of the axis relative to ||A|| (2.2e-13 ||A||).
+    # next to a pole at -1 it is within round-off of the axis relative to ||A|| (2.2e-14 ||A||).
     assert is_stable(ct.ss(-1e-12, 1, 1, 0))
-    assert not is_stable(ct.ss(np.diag([-1.0, -1e-14]), np.ones((2, 1)), np.ones((1, 2)), 0))
+    assert not is_stable(ct.ss(np.diag([-1.0, -1e-15]), np.ones((2, 1)), np.ones((1, 2)), 0))
     assert is_stable(ct.ss(-1e-12, 1, 1, 0), rtol=0.0)  # bare strict test
     assert not is_stable(ct.ss(1e-14, 1, 1, 0), rtol=0.0)
     fast = ct.ss(ct.tf(1, [1, 3, 2]))
@@ -514,3 +514,358 @@ def test_hinf_norm_of_high_order_systems_against_a_refined_frequency_search(seed
     A -= (np.max(np.linalg.eigvals(A).real) + 0.1) * np.eye(n)   # stable, margin 0.1
     sys = ct.ss(A, r.standard_normal((n, 2)), r.standard_normal((2, n)), r.standard_normal((2, 2)))
     assert norms.hinf_norm(sys) == pytest.approx(refined_peak_hinf(sys), rel=1e-6)
+
+
+# ========================================================================================
+# issue #10 item 5: thresholds relative to the data, checked against independent methods
+# ========================================================================================
+# Independent methods (none of them is used by paperlib.norms):
+# - bb_hinf: Boyd-Balakrishnan / Bruinsma-Steinbuch level-set iteration on the Hamiltonian,
+#   on diagonally balanced data, with sigma_max(G(jw)) by an LU solve of (jwI - A);
+# - gramian_h2_modal: the controllability Gramian solved in the eigenvector basis of A
+#   (X_ij = -(B~ B~^H)_ij / (l_i + conj l_j)), not Bartels-Stewart;
+# - python-control's system_norm (SLICOT AB13DD / AB13BD) only as a third check.
+def _balanced_abcd(sys):
+    import scipy.linalg as sla
+
+    A, B, C, D = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (sys.A, sys.B, sys.C, sys.D))
+    _, (s, _) = sla.matrix_balance(A, permute=False, separate=True)
+    return A / s[:, None] * s[None, :], B / s[:, None], C * s[None, :], D
+
+
+def _sigma_lu(A, B, C, D, w):
+    G = D + C @ np.linalg.solve(1j * w * np.eye(A.shape[0]) - A, B)
+    return float(np.linalg.svd(G, compute_uv=False)[0])
+
+
+def _crossings(A, B, C, D, gamma, imag_tol):
+    """w >= 0 with jw an eigenvalue of the Hamiltonian of G / gamma (balanced before eig)."""
+    import scipy.linalg as sla
+
+    p, m = D.shape
+    Cg, Dg = C / gamma, D / gamma
+    Ri = np.linalg.inv(np.eye(m) - Dg.T @ Dg)          # R = gamma^2 I - D'D, scaled by gamma^2
+    Ah = A + B @ Ri @ Dg.T @ Cg
+    H = np.block([[Ah, B @ Ri @ B.T], [-Cg.T @ (np.eye(p) + Dg @ Ri @ Dg.T) @ Cg, -Ah.T]])
+    Hb = sla.matrix_balance(H, permute=False)[0]
+    ev = np.linalg.eigvals(Hb)
+    near = (np.abs(ev.real) <= imag_tol * np.linalg.norm(Hb, 1)) & (ev.imag >= 0)
+    return np.sort(ev.imag[near])
+
+
+def bb_hinf(sys, rtol=1e-12, imag_tol=1e-8, maxit=100):
+    """Independent H-inf norm (stable sys): level gamma = (1 + 2 rtol) lo is above the norm iff
+    H(gamma) has no imaginary eigenvalue *that is a crossing*: candidates with a relatively
+    small real part are confirmed by sigma_max at them and at the midpoints between them (a
+    lightly damped pole's Hamiltonian eigenvalues are near the axis without being crossings)."""
+    A, B, C, D = _balanced_abcd(sys)
+    poles = np.linalg.eigvals(A)
+    start = [0.0, *np.abs(poles.imag), *np.abs(poles)]
+    lo = max([np.linalg.norm(D, 2)] + [_sigma_lu(A, B, C, D, w) for w in start])
+    for _ in range(maxit):
+        g = lo * (1 + 2 * rtol)
+        w = _crossings(A, B, C, D, g, imag_tol)
+        if w.size == 0:
+            return lo
+        pts = list(w) + list(0.5 * (w[:-1] + w[1:]))
+        pos = w[w > 0]
+        pts += list(np.sqrt(pos[:-1] * pos[1:]))
+        new = max(_sigma_lu(A, B, C, D, x) for x in pts)
+        if new <= g:   # near-axis eigenvalues, but no frequency where sigma_max exceeds g
+            return max(lo, new)
+        lo = new
+    raise AssertionError("Boyd-Balakrishnan iteration did not converge")
+
+
+def gramian_h2_modal(sys):
+    """Independent H2 norm (stable, strictly proper part): Gramian in A's eigenvector basis."""
+    import scipy.linalg as sla
+
+    A, B, C, _ = _balanced_abcd(sys)
+    lam, V = sla.eig(A)
+    Bt = np.linalg.solve(V, B)
+    Ct = C @ V
+    X = -(Bt @ Bt.conj().T) / (lam[:, None] + lam.conj()[None, :])
+    return float(np.sqrt(np.real(np.trace(Ct @ X @ Ct.conj().T))))
+
+
+def _modal_mode(w, zeta, gain=1.0):
+    """gain * w^2 / (s^2 + 2 zeta w s + w^2) as [[-zeta w, w_d], [-w_d, -zeta w]] (real Schur)."""
+    wd = w * np.sqrt(1 - zeta**2)
+    A = np.array([[-zeta * w, wd], [-wd, -zeta * w]])
+    # C (sI - A)^-1 B = w^2 / (s^2 + 2 zeta w s + w^2) with B = [0, w^2 / wd], C = [1, 0]
+    return ct.ss(A, [[0.0], [gain * w * w / wd]], [[1.0, 0.0]], 0.0)
+
+
+def _peak_second_order(zeta):
+    return 1.0 / (2 * zeta * np.sqrt(1 - zeta**2))
+
+
+# -- the measured failures, one named test each ---------------------------------------------
+def test_issue10_lightly_damped_1e10_has_finite_hinf_norm_5e9():
+    """1/(s^2 + 2e-10 s + 1) was 'unstable' (inf) under the absolute 1e-9 floor; true norm 5e9.
+    Companion realization: its computed eigenvalues' real parts are ~1e-7 accurate (eps/zeta),
+    so 1e-6 is what the data allows; modal realization: the real Schur form keeps the real
+    part, 1e-9."""
+    exact = _peak_second_order(1e-10)
+    assert is_stable(ct.tf(1, [1, 2e-10, 1]))
+    assert hinf_norm(ct.tf(1, [1, 2e-10, 1])) == pytest.approx(exact, rel=1e-6)
+    assert hinf_norm(_modal_mode(1.0, 1e-10)) == pytest.approx(exact, rel=1e-9)
+    assert bb_hinf(_modal_mode(1.0, 1e-10)) == pytest.approx(exact, rel=1e-9)
+
+
+def test_issue10_slow_first_order_1e12_has_hinf_norm_1():
+    """1/(1e12 s + 1) returned inf (pole -1e-12 under an absolute floor); true norm 1 at w=0."""
+    G = ct.tf(1, [1e12, 1])
+    assert is_stable(G)
+    assert hinf_norm(G) == pytest.approx(1.0, rel=1e-12)
+    assert h2_norm(G) == pytest.approx(np.sqrt(1 / 2e12), rel=1e-10)
+    assert bb_hinf(ct.ss(G)) == pytest.approx(1.0, rel=1e-12)
+
+
+def test_issue10_h2_feedthrough_1e12_is_genuine_not_roundoff():
+    """D = 1e-12 on 1/(s+1) (gain 1) made h2_norm finite (absolute 1e-9 threshold). Rule now:
+    round-off iff max|D| <= D_ROUNDOFF_RTOL (1e-13) x ||C (sI-A)^-1 B||_inf; both sides, and the
+    decision follows the units of inputs/outputs and ignores those of time."""
+    base = ct.ss(-1.0, 1.0, 1.0, 0.0)
+    assert h2_norm(ct.ss(-1.0, 1.0, 1.0, 1e-12)) == float("inf")
+    rt = norms.D_ROUNDOFF_RTOL
+    for out_scale, time_scale in [(1.0, 1.0), (1e-6, 1.0), (1e6, 1e-6), (1e-3, 1e6)]:
+        # out_scale * G(s / time_scale): gain out_scale, H2 norm out_scale sqrt(time_scale / 2)
+        a, b, c = -time_scale, time_scale, out_scale
+        h2 = out_scale * np.sqrt(time_scale / 2)
+        assert h2_norm(ct.ss(a, b, c, 0.5 * rt * out_scale)) == pytest.approx(h2, rel=1e-12)
+        assert h2_norm(ct.ss(a, b, c, 2.0 * rt * out_scale)) == float("inf")
+        assert h2_norm(ct.ss(a, b, c, 1e-12 * out_scale)) == float("inf")
+        assert h2_norm(ct.ss(a, b, c, 1e-12 * out_scale), strictly_proper=True) == pytest.approx(h2, rel=1e-12)
+    assert norms.d_roundoff_tolerance(base) == pytest.approx(rt, rel=1e-12)
+
+
+def _slow_light_mode_system(seed, n=60, fast=10.0, w0=1e-3, zeta=1e-4, ratio=1.001):
+    """n random stable states (poles ~fast rad/s) plus a mode at w0 rad/s, damping zeta, whose
+    narrow peak is `ratio` x the random part's norm, all mixed by an orthogonal state change."""
+    import scipy.linalg as sla
+
+    r = np.random.default_rng(seed)
+    A = r.standard_normal((n, n)) / np.sqrt(n)
+    A = fast * (A - (np.max(np.linalg.eigvals(A).real) + 0.05) * np.eye(n))
+    B, C = fast * r.standard_normal((n, 2)), r.standard_normal((2, n))
+    D = 0.1 * r.standard_normal((2, 2))
+    k = ratio * bb_hinf(ct.ss(A, B, C, D)) * 2 * zeta      # peak of the mode ~ k / (2 zeta)
+    Am = np.array([[0.0, w0], [-w0, -2 * zeta * w0]])
+    Q = np.linalg.qr(r.standard_normal((n + 2, n + 2)))[0]
+    AA = sla.block_diag(A, Am)
+    BB = np.vstack([B, [[0.0, 0.0], [w0 * k, 0.0]]])
+    CC = np.hstack([C, [[1.0, 0.0], [0.0, 0.0]]])
+    return ct.ss(Q.T @ AA @ Q, Q.T @ BB, CC @ Q, D)
+
+
+@pytest.mark.parametrize("seed", [2, 5, 0, 1])
+def test_issue10_hinf_narrow_low_frequency_peak_on_62_states(seed):
+    """AB13DD alone (the former hinf_norm) under-read seed 2 by 6.4e-4 and seed 5 by 1.9e-6:
+    its peak frequency is only sqrt(eps) accurate on a peak of relative width 1e-4."""
+    G = _slow_light_mode_system(seed)
+    ref = bb_hinf(G)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)     # AB13DD's miss is reported
+        assert hinf_norm(G) == pytest.approx(ref, rel=1e-6)
+
+
+def test_issue10_hinf_narrow_low_frequency_peak_on_141_states():
+    G = _slow_light_mode_system(2, n=139)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        assert hinf_norm(G) == pytest.approx(bb_hinf(G), rel=1e-6)
+
+
+def _plant_with_mode(zeta, w=1.0):
+    """plant_unstable_first_order plus an open-loop mode (w, zeta) driven by w and seen in z_inf;
+    u = -3 y puts the first-order pole at -2 and leaves the mode alone."""
+    M = _modal_mode(w, zeta)
+    A = np.block([[np.ones((1, 1)), np.zeros((1, 2))], [np.zeros((2, 1)), M.A]])
+    B = np.block([[np.ones((1, 1)), np.ones((1, 1))], [M.B, np.zeros((2, 1))]])
+    C = np.block([[np.ones((1, 1)), M.C], [np.zeros((1, 3))], [np.ones((1, 1)), np.zeros((1, 2))]])
+    D = np.array([[0.0, 0.0], [0.0, 0.1], [0.0, 0.0]])
+    return ct.ss(A, B, C, D)
+
+
+@pytest.mark.parametrize("w", [1e-3, 1.0, 1e4])
+def test_issue10_verify_rejects_loop_within_relative_margin_of_axis(w):
+    """Closed-loop pole -1e-7 w +- j w: stable (is_stable), but within ROBUST_STABILITY_RTOL
+    (1e-6) of the axis relative to its frequency, in any time unit: not robustly stable."""
+    v = verify(_plant_with_mode(1e-7, w), -3.0, nz_inf=1, nz2=1)
+    assert v.stable and v.robustly_stable is False and not v.ok
+    assert v.least_damping == pytest.approx(1e-7, rel=1e-6)
+    assert "not robustly stable" in v.summary()
+    with pytest.raises(VerificationError, match="not robustly stable") as err:
+        v.raise_if_failed()
+    assert err.value.status == "not robustly stable"
+    ok = verify(_plant_with_mode(1e-5, w), -3.0, nz_inf=1, nz2=1)   # other side of the margin
+    assert ok.robustly_stable and ok.ok and ok.raise_if_failed() is ok
+    assert verify(_plant_with_mode(1e-7, w), -3.0, nz_inf=1, robust_rtol=1e-8).ok
+
+
+def test_issue10_verify_accepts_stiff_loop_with_slow_real_pole():
+    """The margin is per pole: a W_s-like pole at -0.01 next to a controller pole at -1e7
+    (|abscissa| / ||A|| = 1e-9, as on the beam loops) is robustly stable."""
+    P = ct.ss(np.diag([1.0, -0.01]), [[1.0, 1.0], [1.0, 0.0]], [[1.0, 1.0], [0.0, 0.0], [1.0, 0.0]],
+              [[0.0, 0.0], [0.0, 0.1], [0.0, 0.0]])
+    K = ct.ss([[-1e7]], [[1e7]], [[-3.0]], [[0.0]])
+    v = verify(P, K, nz_inf=1, nz2=1)
+    assert v.stable and v.robustly_stable and v.ok
+    assert v.fastest_pole > 1e6 and v.spectral_abscissa == pytest.approx(-0.01, rel=1e-6)
+
+
+@pytest.mark.parametrize("bad", [dict(rtol=-1.0), dict(rtol=np.nan), dict(robust_rtol=-1e-6),
+                                 dict(gamma1_bound=-1.0), dict(gamma2_bound=np.nan)])
+def test_issue10_verify_bad_tolerances_named(bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        verify(plant_unstable_first_order(), -3.0, nz_inf=1, nz2=1, **bad)
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: hinf_norm(ct.tf(1, [1, 1]), rtol=0.0), "rtol"),
+    (lambda: hinf_norm(ct.tf(1, [1, 1]), rtol=2.0), "rtol"),
+    (lambda: h2_norm(ct.tf(1, [1, 1]), d_tol=-1.0), "d_tol"),
+    (lambda: is_stable(ct.tf(1, [1, 1]), rtol=np.inf), "rtol"),
+    (lambda: is_stable(ct.tf(1, [1, 1]), margin=np.nan), "margin"),
+    (lambda: norms.d_roundoff_tolerance(ct.tf(1, [1, 1]), rtol=-1.0), "rtol"),
+])
+def test_issue10_bad_tolerances_named(call, name):
+    with pytest.raises(ValueError, match=name):
+        call()
+
+
+# -- test classes against closed forms and the independent methods ---------------------------
+@pytest.mark.parametrize("zeta", [1e-10, 1e-8, 1e-6, 1e-4, 1e-2])
+@pytest.mark.parametrize("w", [1e-6, 1.0, 1e6])
+def test_lightly_damped_against_closed_form_and_bb(w, zeta):
+    G = _modal_mode(w, zeta)
+    exact = _peak_second_order(zeta)
+    assert hinf_norm(G) == pytest.approx(exact, rel=1e-9)
+    assert bb_hinf(G) == pytest.approx(exact, rel=1e-9)
+    assert h2_norm(G) == pytest.approx(np.sqrt(w / (4 * zeta)), rel=1e-9)
+    assert gramian_h2_modal(G) == pytest.approx(np.sqrt(w / (4 * zeta)), rel=1e-9)
+    if zeta >= 1e-6:   # companion form: accuracy ~eps/zeta (1e-6 at zeta 1e-10)
+        tf = ct.tf([w * w], [1, 2 * zeta * w, w * w])
+        assert hinf_norm(tf) == pytest.approx(exact, rel=1e-8)
+
+
+@pytest.mark.parametrize("k", [1e-12, 1e-6, 1e6, 1e12])
+def test_tiny_and_huge_gain(k):
+    G = ct.ss(ct.tf([k * 4.0], [1.0, 0.4, 4.0]))        # w = 2, zeta = 0.1
+    assert hinf_norm(G) == pytest.approx(k * _peak_second_order(0.1), rel=1e-9)
+    assert h2_norm(G) == pytest.approx(k * np.sqrt(2.0 / 0.4), rel=1e-9)
+    assert hinf_norm(G) == pytest.approx(bb_hinf(G), rel=1e-9)
+    assert h2_norm(G) == pytest.approx(gramian_h2_modal(G), rel=1e-9)
+    assert h2_norm(G) == pytest.approx(ct.system_norm(G, 2), rel=1e-7)   # third check, SLICOT
+
+
+def test_slow_poles_1e6():
+    G1 = ct.ss(ct.tf([1.0], [1e6, 1.0]))
+    assert hinf_norm(G1) == pytest.approx(1.0, rel=1e-12)
+    assert h2_norm(G1) == pytest.approx(np.sqrt(1 / 2e6), rel=1e-10)
+    G2 = ct.ss(ct.tf([1e-12], [1.0, 2 * 0.01 * 1e-6, 1e-12]))   # w = 1e-6, zeta = 0.01
+    assert hinf_norm(G2) == pytest.approx(_peak_second_order(0.01), rel=1e-9)
+    assert hinf_norm(G2) == pytest.approx(bb_hinf(G2), rel=1e-9)
+    assert h2_norm(G2) == pytest.approx(np.sqrt(1e-6 / 0.04), rel=1e-9)
+    assert h2_norm(G2) == pytest.approx(gramian_h2_modal(G2), rel=1e-9)
+
+
+def test_stiff_poles_1e6_and_1e6():
+    """k1/(s + 1e-6) + k2/(s + 1e6) (peak at w = 0), and a lightly damped mode at 1e-6 rad/s
+    next to a mode at 1e3 rad/s."""
+    a, k = np.array([1e-6, 1e6]), np.array([1e-6, 3e6])
+    G = ct.ss(np.diag(-a), np.ones((2, 1)), k[None, :], 0.0)
+    assert hinf_norm(G) == pytest.approx(np.sum(k / a), rel=1e-12)
+    assert bb_hinf(G) == pytest.approx(np.sum(k / a), rel=1e-12)
+    exact2 = np.sqrt(sum(k[i] * k[j] / (a[i] + a[j]) for i in range(2) for j in range(2)))
+    assert h2_norm(G) == pytest.approx(exact2, rel=1e-9)
+    assert gramian_h2_modal(G) == pytest.approx(exact2, rel=1e-9)
+    import scipy.linalg as sla
+
+    # a mode at 1e-6 rad/s, damping 1e-3, next to one at 1e3 (next to 1e6 its real part would be
+    # 4.5 eps ||A||, within round-off: test_stability_decision_invariant_to_time_and_state_units)
+    M1, M2 = _modal_mode(1e-6, 1e-3), _modal_mode(1e3, 0.02)
+    Gm = ct.ss(sla.block_diag(M1.A, M2.A), sla.block_diag(M1.B, M2.B), np.hstack([M1.C, 2 * M2.C]),
+               np.zeros((1, 2)))
+    ref = bb_hinf(Gm)   # the fast mode's DC gain 2 adds in quadrature at the slow resonance
+    assert ref == pytest.approx(np.hypot(_peak_second_order(1e-3), 2.0), rel=1e-6)
+    assert hinf_norm(Gm) == pytest.approx(ref, rel=1e-9)
+    assert h2_norm(Gm) == pytest.approx(gramian_h2_modal(Gm), rel=1e-9)
+
+
+@pytest.mark.parametrize("n", [30, 60, 100, 141])
+def test_high_order_against_bb_and_modal_gramian(n):
+    rng = np.random.default_rng(n)
+    A = rng.standard_normal((n, n)) / np.sqrt(n)
+    A -= (np.max(np.linalg.eigvals(A).real) + 0.05) * np.eye(n)
+    G = ct.ss(A, rng.standard_normal((n, 3)), rng.standard_normal((2, n)), np.zeros((2, 3)))
+    assert hinf_norm(G) == pytest.approx(bb_hinf(G), rel=1e-8)
+    assert h2_norm(G) == pytest.approx(gramian_h2_modal(G), rel=1e-8)
+    assert h2_norm(G) == pytest.approx(ct.system_norm(G, 2), rel=1e-7)
+
+
+# -- unit invariance (property tests) --------------------------------------------------------
+def _scaled(G, su, sy, sx, c):
+    """Inputs x su, outputs x sy, states x diag(sx), time s -> s / c (G_new(s) = sy G(s/c) su)."""
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (G.A, G.B, G.C, G.D))
+    T = np.diag(sx)
+    Ti = np.diag(1.0 / sx)
+    return ct.ss(c * Ti @ A @ T, c * Ti @ B * su, sy * C @ T, sy * D * su)
+
+
+_log_scale = st.floats(-6.0, 6.0).map(lambda e: 10.0 ** e)
+
+
+def _invariance_system(seed, kind):
+    rng = np.random.default_rng(seed)
+    if kind == "random":
+        return random_stable(rng, 6, 2, 2, d=True)
+    if kind == "light":
+        return _modal_mode(1.0, 10.0 ** rng.uniform(-6, -2), gain=1.0)
+    import scipy.linalg as sla
+    M1, M2 = _modal_mode(1e-3, 0.01), _modal_mode(1e3, 0.05)    # stiff: 1e-3 and 1e3 rad/s
+    return ct.ss(sla.block_diag(M1.A, M2.A, [[-1.0]]), np.vstack([M1.B, M2.B, [[1.0]]]),
+                 np.hstack([M1.C, 3 * M2.C, [[0.5]]]), 0.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), kind=st.sampled_from(["random", "light", "stiff"]),
+       su=_log_scale, sy=_log_scale, c=_log_scale,
+       sx=st.lists(st.floats(-6.0, 6.0), min_size=6, max_size=6))
+def test_norms_scale_exactly_with_units(seed, kind, su, sy, c, sx):
+    """hinf(sy G(s/c) su) = sy su hinf(G), h2 = sy su sqrt(c) h2(G) within 1e-9, for any
+    diagonal state scaling 1e-6..1e6; stable/unstable never flips."""
+    G = _invariance_system(seed, kind)
+    sxv = 10.0 ** np.array(sx[: G.nstates])
+    Gs = _scaled(G, su, sy, sxv, c)
+    assert is_stable(Gs) and is_stable(G)
+    assert hinf_norm(Gs) == pytest.approx(su * sy * hinf_norm(G), rel=1e-9)
+    assert h2_norm(Gs, strictly_proper=True) == pytest.approx(
+        su * sy * np.sqrt(c) * h2_norm(G, strictly_proper=True), rel=1e-9)
+    assert norms.least_damping(Gs) == pytest.approx(norms.least_damping(G), rel=1e-9)
+
+
+@pytest.mark.parametrize("name, sys, stable", [
+    ("double integrator", ct.ss([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0), False),
+    ("undamped 700 rad/s", ct.ss([[0, 700.0], [-700.0, 0]], [[0], [1]], [[1, 0]], 0), False),
+    ("-1e-15 next to -1", ct.ss(np.diag([-1.0, -1e-15]), np.ones((2, 1)), np.ones((1, 2)), 0), False),
+    # mode at 1e-6 rad/s, damping 1e-3, next to -1e6: real part 4.5 eps ||A||, round-off level
+    ("light 1e-6 next to -1e6", ct.ss(np.block([[_modal_mode(1e-6, 1e-3).A, np.zeros((2, 1))],
+                                                [np.zeros((1, 2)), -1e6 * np.ones((1, 1))]]),
+                                      np.ones((3, 1)), np.ones((1, 3)), 0), False),
+    ("light 1e-6 next to -1e3", ct.ss(np.block([[_modal_mode(1e-6, 1e-3).A, np.zeros((2, 1))],
+                                                [np.zeros((1, 2)), -1e3 * np.ones((1, 1))]]),
+                                      np.ones((3, 1)), np.ones((1, 3)), 0), True),
+    ("+1e-9 unstable", ct.ss(np.diag([-1.0, 1e-9]), np.ones((2, 1)), np.ones((1, 2)), 0), False),
+    ("damping 1e-10", _modal_mode(1.0, 1e-10), True),
+    ("slow 1e-12 alone", ct.ss(-1e-12, 1.0, 1.0, 0.0), True),
+    ("-1e-9 next to -1", ct.ss(np.diag([-1.0, -1e-9]), np.ones((2, 1)), np.ones((1, 2)), 0), True),
+])
+@pytest.mark.parametrize("c", [1e-6, 1e-3, 1.0, 1e3, 1e6])
+def test_stability_decision_invariant_to_time_and_state_units(name, sys, stable, c):
+    n = sys.nstates
+    Gs = _scaled(sys, 1e3, 1e-3, np.logspace(-6, 6, n), c)
+    assert is_stable(Gs) is stable and is_stable(sys) is stable
+    assert (hinf_norm(Gs) < np.inf) is stable
