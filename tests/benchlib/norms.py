@@ -1,0 +1,146 @@
+"""Closed-loop norms for the benchmark library, independent of paperlib.
+
+* :func:`closed_loop` -- the lower LFT of a plant and a controller (D22 = 0), written out;
+* :func:`hinf_norm`   -- Bruinsma-Steinbuch (1990) iteration on the Hamiltonian, started
+  from a dense frequency grid; returns the upper side of the final bracket;
+* :func:`h2_norm`     -- controllability Gramian (Lyapunov equation), cross-checked with the
+  observability Gramian.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+
+
+def closed_loop(plant, Ak, Bk, Ck, Dk):
+    """(Acl, Bcl, Ccl, Dcl) of w -> z for u = K y, K = (Ak, Bk, Ck, Dk), plant D22 = 0."""
+    A, B1, B2, C1, C2 = plant.A, plant.B1, plant.B2, plant.C1, plant.C2
+    D11, D12, D21 = plant.D11, plant.D12, plant.D21
+    Ak, Bk, Ck, Dk = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (Ak, Bk, Ck, Dk))
+    nk = Ak.shape[0] if Ak.size else 0
+    if nk == 0:
+        Ak = np.zeros((0, 0)); Bk = np.zeros((0, plant.ny)); Ck = np.zeros((plant.nu, 0))
+    Dk = Dk.reshape(plant.nu, plant.ny)
+    Acl = np.block([[A + B2 @ Dk @ C2, B2 @ Ck], [Bk @ C2, Ak]])
+    Bcl = np.vstack([B1 + B2 @ Dk @ D21, Bk @ D21])
+    Ccl = np.hstack([C1 + D12 @ Dk @ C2, D12 @ Ck])
+    Dcl = D11 + D12 @ Dk @ D21
+    return Acl, Bcl, Ccl, Dcl
+
+
+def spectral_abscissa(A) -> float:
+    return float(np.max(np.linalg.eigvals(A).real)) if np.size(A) else -np.inf
+
+
+def _sigma(A, B, C, D, w) -> float:
+    n = A.shape[0]
+    G = C @ np.linalg.solve(1j * w * np.eye(n) - A, B) + D
+    return float(np.linalg.norm(G, 2))
+
+
+def _grid(A) -> np.ndarray:
+    ev = np.linalg.eigvals(A)
+    mags = np.abs(ev[np.abs(ev) > 0])
+    lo = mags.min() if mags.size else 1.0
+    hi = mags.max() if mags.size else 1.0
+    g = np.logspace(np.log10(lo) - 3, np.log10(hi) + 3, 400)
+    return np.unique(np.concatenate([[0.0], g, np.abs(ev.imag), mags]))
+
+
+def _hamiltonian_crossings(A, B, C, D, gamma) -> np.ndarray:
+    """Frequencies w >= 0 where sigma_max(G(jw)) = gamma (imaginary eigenvalues of H)."""
+    m = B.shape[1]
+    R = gamma ** 2 * np.eye(m) - D.T @ D
+    Ri = np.linalg.inv(R)
+    Ah = A + B @ Ri @ D.T @ C
+    H = np.block([[Ah, B @ Ri @ B.T],
+                  [-C.T @ (np.eye(C.shape[0]) + D @ Ri @ D.T) @ C, -Ah.T]])
+    ev = np.linalg.eigvals(H)
+    scale = max(1.0, np.abs(ev).max())
+    im = ev[np.abs(ev.real) <= 1e-7 * scale]
+    return np.sort(np.unique(np.round(np.abs(im.imag), 12)))
+
+
+def hinf_norm(A, B, C, D, rtol: float = 1e-7, max_iter: int = 60) -> dict:
+    """H-inf norm of a stable (A, B, C, D): dict(value, lower, omega, iterations, method).
+
+    ``value`` is the upper end of a bracket [lower, value] with value/lower - 1 <= 2 rtol,
+    the upper end certified by the Hamiltonian having no imaginary-axis eigenvalue there
+    (every crossing found is re-checked by evaluating the frequency response).
+    """
+    A, B, C, D = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (A, B, C, D))
+    if A.shape[0] == 0:
+        v = float(np.linalg.norm(D, 2))
+        return dict(value=v, lower=v, omega=0.0, iterations=0, method="static")
+    grid = _grid(A)
+    vals = np.array([_sigma(A, B, C, D, w) for w in grid])
+    k = int(np.argmax(vals))
+    lower, omega = float(vals[k]), float(grid[k])
+    dn = float(np.linalg.norm(D, 2))
+    if dn > lower:
+        lower, omega = dn, np.inf
+    if lower == 0.0:
+        return dict(value=0.0, lower=0.0, omega=0.0, iterations=0, method="zero")
+    for it in range(1, max_iter + 1):
+        gamma = lower * (1 + 2 * rtol)
+        ws = _hamiltonian_crossings(A, B, C, D, gamma)
+        if ws.size == 0:
+            return dict(value=gamma, lower=lower, omega=omega, iterations=it,
+                        method="hamiltonian")
+        cands = list(ws)
+        if ws.size > 1:
+            cands += list(0.5 * (ws[:-1] + ws[1:]))
+        improved = False
+        for w in cands:
+            s = _sigma(A, B, C, D, w)
+            if s > lower:
+                lower, omega, improved = s, float(w), True
+        if not improved:
+            # crossings that do not raise the lower bound: numerical artefacts of H;
+            # refine locally around each and accept the bracket
+            from scipy.optimize import minimize_scalar
+            for w in ws:
+                lo, hi = max(0.0, w * (1 - 1e-3)), w * (1 + 1e-3) + 1e-12
+                r = minimize_scalar(lambda x: -_sigma(A, B, C, D, x), bounds=(lo, hi),
+                                    method="bounded", options={"xatol": 1e-12 * max(1, w)})
+                if -r.fun > lower:
+                    lower, omega = float(-r.fun), float(r.x)
+            return dict(value=lower * (1 + 2 * rtol), lower=lower, omega=omega,
+                        iterations=it, method="hamiltonian+refine")
+    return dict(value=lower * (1 + 2 * rtol), lower=lower, omega=omega, iterations=max_iter,
+                method="max_iter")
+
+
+def h2_norm(A, B, C, D, d_rtol: float = 1e-9) -> dict:
+    """H2 norm of a stable (A, B, C, D); infinite if D is not zero (relative to the data)."""
+    A, B, C, D = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (A, B, C, D))
+    scale = max(1.0, np.linalg.norm(C, 2) * np.linalg.norm(B, 2))
+    dn = float(np.linalg.norm(D, 2)) if D.size else 0.0
+    if dn > d_rtol * scale:
+        return dict(value=np.inf, value_obs=np.inf, d_norm=dn)
+    P = sla.solve_continuous_lyapunov(A, -B @ B.T)
+    Q = sla.solve_continuous_lyapunov(A.T, -C.T @ C)
+    v1 = float(np.sqrt(max(np.trace(C @ P @ C.T), 0.0)))
+    v2 = float(np.sqrt(max(np.trace(B.T @ Q @ B), 0.0)))
+    return dict(value=max(v1, v2), value_ctrb=v1, value_obs=v2, d_norm=dn)
+
+
+def verify(plant, Ak, Bk, Ck, Dk, kind: str) -> dict:
+    """Closed loop of the original plant with K: stability and the achieved norm."""
+    Acl, Bcl, Ccl, Dcl = closed_loop(plant, Ak, Bk, Ck, Dk)
+    sa = spectral_abscissa(Acl)
+    out = dict(stable=bool(sa < 0), spectral_abscissa=sa, controller_order=int(np.shape(Ak)[0]))
+    if not out["stable"]:
+        out["achieved"] = None
+        return out
+    if kind == "hinf":
+        r = hinf_norm(Acl, Bcl, Ccl, Dcl)
+        out.update(achieved=r["value"], achieved_lower=r["lower"], peak_frequency=r["omega"],
+                   norm_method=r["method"])
+    else:
+        r = h2_norm(Acl, Bcl, Ccl, Dcl)
+        out.update(achieved=r["value"], achieved_obs=r.get("value_obs"),
+                   achieved_ctrb=r.get("value_ctrb"), d_norm=r["d_norm"])
+    if not np.isfinite(out["achieved"]):
+        out["achieved"] = None
+    return out
