@@ -40,7 +40,8 @@ from . import HERE, REFERENCES_FILE, Plant, load_plants
 from .norms import verify
 
 RELS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
-BISECT_RTOL = 1e-6
+BISECT_RTOL = 1e-4   # not finer: at gamma within 1e-6 of the optimum the controllers were so
+                     # ill-conditioned that the closed-loop response was noisy at 1e-4 (NN3)
 SETTLE_RTOL = 1e-3
 PBH_RTOL = 1e-9
 

@@ -1,0 +1,221 @@
+"""Benchmark of the LMI engine on the plant library tests/benchlib (not a pytest module).
+
+Run: python tests/benchmark_library.py [--only NAME[,NAME]] [--max-states N] [--jobs 1|2]
+                                       [--kind hinf|h2] [--timeout S] [--record]
+
+For every problem (plant, kind) with a reference in tests/benchlib/references.json it calls
+paperlib.synthesis.hinfsyn_lmi / h2syn_lmi with default options, re-verifies the returned
+controller on the original plant with tests/benchlib/norms.py (independent of paperlib) and
+compares that achieved norm with the reference (a verified achievable value from SLICOT on a
+regularized plant, see tests/benchlib/make_references.py). It prints a table, the fraction
+within 0.5 % of the reference, every miss with its numbers, and the serious failures:
+designs returned with an achieved norm more than 2 % above the reference (or an unstable
+closed loop), and exceptions that are not paperlib.errors.SynthesisError.
+
+Problems whose reference did not settle under decreasing regularization (the value still
+moved, e.g. an infimum of 0 not attained) are run and listed apart; they are not in the
+fractions, since their reference is only a loose upper bound on the optimum.
+
+--record writes the whole output, with date and commit, to tests/benchlib/last_run.txt.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import io
+import multiprocessing as mp
+import os
+import platform
+import signal
+import subprocess
+import sys
+import time
+import warnings
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+WITHIN = 0.005      # "within 0.5 %"
+SERIOUS = 0.02      # a returned design more than 2 % above the reference
+
+
+class _Timeout(Exception):
+    pass
+
+
+def _alarm(signum, frame):  # noqa: ARG001
+    raise _Timeout()
+
+
+def run_problem(rec: dict, timeout: float | None = None) -> dict:
+    """Design one problem with the engine; the outcome with independent verification."""
+    warnings.simplefilter("ignore")
+    from paperlib.errors import SynthesisError
+    from paperlib.synthesis import h2syn_lmi, hinfsyn_lmi
+    from tests.benchlib import load_plants
+    from tests.benchlib.norms import verify
+
+    plant = load_plants()[rec["plant"]]
+    kind = rec["kind"]
+    out = dict(plant=rec["plant"], kind=kind, nx=rec["nx"], reference=rec["reference"],
+               settled=rec.get("settled", False), bound=None, engine_achieved=None,
+               achieved=None, rel=None, status="", error=None, untyped=False, stable=None)
+    fn = hinfsyn_lmi if kind == "hinf" else h2syn_lmi
+    t0 = time.perf_counter()
+    if timeout:
+        signal.signal(signal.SIGALRM, _alarm)
+        signal.alarm(int(timeout))
+    try:
+        d = fn(plant.statespace(), plant.ny, plant.nu)
+    except _Timeout:
+        out.update(status="timeout", error=f"timeout after {timeout:.0f} s")
+    except SynthesisError as exc:
+        out.update(status=type(exc).__name__, error=" ".join(str(exc).split())[:300])
+    except Exception as exc:  # noqa: BLE001 -- an untyped error is itself a finding
+        out.update(status="UNTYPED " + type(exc).__name__,
+                   error=" ".join(str(exc).split())[:300], untyped=True)
+    else:
+        out["bound"] = d.gamma1_bound if kind == "hinf" else d.gamma2_bound
+        out["engine_achieved"] = d.gamma1 if kind == "hinf" else d.gamma2
+        K = d.K
+        v = verify(plant, K.A, K.B, K.C, K.D, kind)
+        out["stable"] = v["stable"]
+        out["achieved"] = v["achieved"]
+        out["status"] = "design" if v["stable"] else "design UNSTABLE"
+        if v["achieved"] is not None:
+            out["rel"] = v["achieved"] / rec["reference"] - 1
+    finally:
+        if timeout:
+            signal.alarm(0)
+    out["time"] = time.perf_counter() - t0
+    return out
+
+
+def _worker(args):
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    return run_problem(*args)
+
+
+def _g(x) -> str:
+    return "-" if x is None else f"{x:.6g}"
+
+
+def _pct(x) -> str:
+    return "-" if x is None else f"{100 * x:+.3f}%"
+
+
+def classify(r: dict) -> str:
+    """'within', 'miss', 'serious' for one outcome."""
+    if r["untyped"]:
+        return "serious"
+    if r["status"].startswith("design"):
+        if not r["stable"] or r["rel"] is None or r["rel"] > SERIOUS:
+            return "serious"
+        return "within" if r["rel"] <= WITHIN else "miss"
+    return "miss"       # a typed error (or timeout): a miss, not a wrong answer
+
+
+def report(results: list[dict], total: float, out) -> dict:
+    p = lambda *a: print(*a, file=out)  # noqa: E731
+    hdr = (f"{'plant':<10} {'kind':<4} {'nx':>3} {'reference':>12} {'eng.bound':>12} "
+           f"{'eng.achvd':>12} {'achieved':>12} {'rel.diff':>9} {'time':>7}  status")
+    p(hdr)
+    p("-" * len(hdr))
+    for r in results:
+        flag = "" if r["settled"] else "  [reference not settled]"
+        p(f"{r['plant']:<10} {r['kind']:<4} {r['nx']:>3} {_g(r['reference']):>12} "
+          f"{_g(r['bound']):>12} {_g(r['engine_achieved']):>12} {_g(r['achieved']):>12} "
+          f"{_pct(r['rel']):>9} {r['time']:>6.1f}s  {r['status']}{flag}")
+    p("")
+    p("rel.diff = achieved / reference - 1; 'achieved' is the engine's controller re-verified on")
+    p("the original plant by tests/benchlib/norms.py; 'eng.achvd' is the engine's own number.")
+    settled = [r for r in results if r["settled"]]
+    loose = [r for r in results if not r["settled"]]
+    cls = {id(r): classify(r) for r in results}
+    n = len(settled)
+    within = [r for r in settled if cls[id(r)] == "within"]
+    misses = [r for r in settled if cls[id(r)] != "within"]
+    serious = [r for r in results if cls[id(r)] == "serious"]
+    errors = [r for r in settled if not r["status"].startswith("design")]
+    p("")
+    p(f"problems: {len(results)} ({n} with a settled reference, {len(loose)} not settled); "
+      f"total wall time {total:.1f} s, sum of design times "
+      f"{sum(r['time'] for r in results):.1f} s")
+    frac = len(within) / n if n else float("nan")
+    p(f"within 0.5 % of the reference: {len(within)} / {n} = {100 * frac:.1f} % "
+      f"(goal >= 95 %)")
+    p(f"typed errors / timeouts among them: {len(errors)}")
+    p(f"serious failures (design > 2 % above the reference, unstable, or untyped exception): "
+      f"{len(serious)}")
+    p("")
+    p(f"misses ({len(misses)}):")
+    for r in misses:
+        p(f"  {r['plant']} {r['kind']} nx={r['nx']}: reference {_g(r['reference'])}, "
+          f"bound {_g(r['bound'])}, achieved {_g(r['achieved'])} ({_pct(r['rel'])}), "
+          f"{r['status']}{': ' + r['error'] if r['error'] else ''}")
+    if serious:
+        p("")
+        p(f"serious failures ({len(serious)}):")
+        for r in serious:
+            p(f"  {r['plant']} {r['kind']}: reference {_g(r['reference'])}, achieved "
+              f"{_g(r['achieved'])} ({_pct(r['rel'])}), {r['status']}"
+              f"{': ' + r['error'] if r['error'] else ''}"
+              f"{'' if r['settled'] else ' [reference not settled]'}")
+    if loose:
+        p("")
+        p(f"not settled ({len(loose)}; the reference still moved with the regularization, "
+          f"so it is only an upper bound; not in the fraction):")
+        for r in loose:
+            p(f"  {r['plant']} {r['kind']}: reference {_g(r['reference'])}, achieved "
+              f"{_g(r['achieved'])} ({_pct(r['rel'])}), {r['status']}"
+              f"{': ' + r['error'] if r['error'] else ''}")
+    return dict(n=n, within=len(within), fraction=frac, misses=len(misses),
+                serious=len(serious), errors=len(errors))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="LMI engine on the COMPleib benchmark library")
+    ap.add_argument("--only", default=None, help="plant name(s), comma separated")
+    ap.add_argument("--max-states", type=int, default=None)
+    ap.add_argument("--kind", choices=("hinf", "h2"), default=None)
+    ap.add_argument("--jobs", type=int, default=2, help="processes (at most 2)")
+    ap.add_argument("--timeout", type=float, default=300.0, help="seconds per design")
+    ap.add_argument("--record", action="store_true",
+                    help="also write the output to tests/benchlib/last_run.txt")
+    a = ap.parse_args(argv)
+    from tests.benchlib import problems
+    kinds = (a.kind,) if a.kind else ("hinf", "h2")
+    probs = problems(max_states=a.max_states, only=a.only, kinds=kinds)
+    jobs = max(1, min(a.jobs, 2))
+    t0 = time.perf_counter()
+    work = [(r, a.timeout) for r in probs]
+    if jobs > 1:
+        os.environ["OMP_NUM_THREADS"] = "1"
+        os.environ["OPENBLAS_NUM_THREADS"] = "1"
+        with mp.get_context("spawn").Pool(jobs) as pool:
+            results = pool.map(_worker, work, chunksize=1)
+    else:
+        results = [run_problem(*w) for w in work]
+    total = time.perf_counter() - t0
+    buf = io.StringIO()
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
+                            capture_output=True, text=True).stdout.strip()
+    dirty = subprocess.run(["git", "status", "--porcelain", "paperlib"], cwd=ROOT,
+                           capture_output=True, text=True).stdout.strip()
+    print(f"benchmark_library.py {' '.join(argv if argv is not None else sys.argv[1:])}",
+          file=buf)
+    print(f"date {datetime.datetime.now().isoformat(timespec='seconds')}, commit {commit}"
+          f"{' (paperlib modified)' if dirty else ''}, {platform.node()}, "
+          f"python {platform.python_version()}, jobs {jobs}", file=buf)
+    print("", file=buf)
+    summary = report(results, total, buf)
+    text = buf.getvalue()
+    print(text, end="")
+    if a.record:
+        with open(os.path.join(ROOT, "tests", "benchlib", "last_run.txt"), "w") as f:
+            f.write(text)
+    return 0 if summary["serious"] == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,116 @@
+"""The COMPleib benchmark library (tests/benchlib): data, references, and the engine on a subset.
+
+(a) plants.json and references.json load, dimensions are consistent, and every reference
+    is re-verified here: its stored SLICOT controller, closed with the original plant, is
+    stable and achieves the stored value (tests/benchlib/norms.py, independent of paperlib).
+(b) The engine (default options) on the plants with nx <= FAST_STATES: a returned design
+    must be stable with an achieved norm (re-verified independently) at most 2 % above the
+    reference; an exception must be a paperlib.errors.SynthesisError subclass (a typed error
+    is a miss, counted by tests/benchmark_library.py, not a wrong answer).
+
+Problems whose reference did not settle under decreasing regularization (``settled`` false
+in references.json: the value kept moving with eps, e.g. an H-inf infimum of 0 that no
+controller attains) are not in (b): their reference is a loose upper-bound artefact of the
+smallest eps tried, not an estimate of the optimum. tests/benchmark_library.py runs and
+lists them separately.
+"""
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from tests import benchlib
+from tests.benchlib import norms
+from tests.benchmark_library import SERIOUS, run_problem
+
+FAST_STATES = 8
+
+
+def _refs():
+    return benchlib.load_references()["problems"]
+
+
+def test_plants_load_with_consistent_dimensions():
+    doc = benchlib.plants_doc()
+    plants = benchlib.load_plants()
+    assert len(plants) >= 50
+    assert len(plants) == len(doc["plants"])
+    for d in doc["plants"]:
+        p = plants[d["name"]]
+        dims = d["dims"]
+        assert "COMPleib" in d["source"] and d["name"] in d["source"]
+        assert (p.nx, p.nw, p.nu, p.nz, p.ny) == (dims["nx"], dims["nw"], dims["nu"],
+                                                   dims["nz"], dims["ny"])
+        assert p.B1.shape == (p.nx, p.nw) and p.B2.shape == (p.nx, p.nu)
+        assert p.C1.shape == (p.nz, p.nx) and p.C2.shape == (p.ny, p.nx)
+        assert p.D11.shape == (p.nz, p.nw) and p.D12.shape == (p.nz, p.nu)
+        assert p.D21.shape == (p.ny, p.nw)
+        for M in (p.A, p.B1, p.B2, p.C1, p.C2, p.D11, p.D12, p.D21):
+            assert np.all(np.isfinite(M))
+        P = p.statespace()
+        assert P.ninputs == p.nw + p.nu and P.noutputs == p.nz + p.ny
+
+
+def test_references_cover_the_library():
+    refs = _refs()
+    plants = benchlib.load_plants()
+    names = {r["plant"] for r in refs}
+    assert names == set(plants)
+    with_ref = [r for r in refs if r["reference"] is not None]
+    assert len(with_ref) >= 100
+    assert len({r["plant"] for r in with_ref}) >= 50
+    for r in refs:
+        assert r["kind"] in ("hinf", "h2")
+        if r["reference"] is None:
+            assert r.get("excluded"), r["plant"]     # every exclusion says why
+
+
+@pytest.mark.parametrize("rec", [r for r in _refs() if r["reference"] is not None],
+                         ids=lambda r: f"{r['plant']}-{r['kind']}")
+def test_reference_reverified(rec):
+    """The stored reference controller is stable on the original plant and achieves it."""
+    p = benchlib.load_plants()[rec["plant"]]
+    v = rec["verified"]
+    assert v["stable"] and v["spectral_abscissa"] < 0
+    assert v["achieved"] == rec["reference"] > 0
+    K = rec["controller"]
+    again = norms.verify(p, K["Ak"], K["Bk"], K["Ck"], K["Dk"], rec["kind"])
+    assert again["stable"]
+    assert again["achieved"] == pytest.approx(rec["reference"], rel=1e-6)
+    if rec["kind"] == "h2":   # controllability and observability Gramians agree
+        assert v["achieved_ctrb"] == pytest.approx(v["achieved_obs"], rel=1e-6)
+
+
+def test_independent_hinf_norm_against_frequency_grid():
+    rng = np.random.default_rng(1)
+    for _ in range(10):
+        n, m, q = 6, 2, 3
+        A = rng.standard_normal((n, n))
+        A -= (np.max(np.linalg.eigvals(A).real) + 0.05) * np.eye(n)   # lightly damped
+        B, C, D = rng.standard_normal((n, m)), rng.standard_normal((q, n)), rng.standard_normal((q, m))
+        r = norms.hinf_norm(A, B, C, D)
+        w = np.logspace(-3, 3, 20001)
+        grid = max(norms._sigma(A, B, C, D, x) for x in w)
+        assert grid <= r["value"] * (1 + 1e-9)
+        assert r["value"] <= r["lower"] * (1 + 3e-7)
+
+
+FAST = [r for r in _refs() if r["reference"] is not None and r["nx"] <= FAST_STATES
+        and r["settled"]]
+
+
+@pytest.mark.parametrize("rec", FAST, ids=lambda r: f"{r['plant']}-{r['kind']}")
+def test_engine_not_worse_than_reference(rec):
+    from paperlib.errors import SynthesisError  # noqa: F401  (run_problem catches it)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        out = run_problem(rec)
+    assert not out["untyped"], f"untyped exception: {out['status']}: {out['error']}"
+    if not out["status"].startswith("design"):
+        return      # a typed SynthesisError: allowed (counted as a miss by the benchmark)
+    assert out["stable"], "returned controller does not stabilize the original plant"
+    assert out["achieved"] <= rec["reference"] * (1 + SERIOUS), (
+        f"achieved {out['achieved']:.6g} > reference {rec['reference']:.6g} + 2 % "
+        f"({100 * out['rel']:+.2f} %)")
