@@ -135,7 +135,8 @@ def report(results: list[dict], total: float, out) -> dict:
     n = len(settled)
     within = [r for r in settled if cls[id(r)] == "within"]
     misses = [r for r in settled if cls[id(r)] != "within"]
-    serious = [r for r in results if cls[id(r)] == "serious"]
+    serious = [r for r in settled if cls[id(r)] == "serious"]
+    serious_loose = [r for r in loose if cls[id(r)] == "serious"]
     errors = [r for r in settled if not r["status"].startswith("design")]
     p("")
     p(f"problems: {len(results)} ({n} with a settled reference, {len(loose)} not settled); "
@@ -146,17 +147,18 @@ def report(results: list[dict], total: float, out) -> dict:
       f"(goal >= 95 %)")
     p(f"typed errors / timeouts among them: {len(errors)}")
     p(f"serious failures (design > 2 % above the reference, unstable, or untyped exception): "
-      f"{len(serious)}")
+      f"{len(serious)} (settled references); {len(serious_loose)} more above a not-settled "
+      f"reference (listed below with it)")
     p("")
     p(f"misses ({len(misses)}):")
     for r in misses:
         p(f"  {r['plant']} {r['kind']} nx={r['nx']}: reference {_g(r['reference'])}, "
           f"bound {_g(r['bound'])}, achieved {_g(r['achieved'])} ({_pct(r['rel'])}), "
           f"{r['status']}{': ' + r['error'] if r['error'] else ''}")
-    if serious:
+    if serious or serious_loose:
         p("")
-        p(f"serious failures ({len(serious)}):")
-        for r in serious:
+        p(f"serious failures ({len(serious)} + {len(serious_loose)} at not-settled references):")
+        for r in serious + serious_loose:
             p(f"  {r['plant']} {r['kind']}: reference {_g(r['reference'])}, achieved "
               f"{_g(r['achieved'])} ({_pct(r['rel'])}), {r['status']}"
               f"{': ' + r['error'] if r['error'] else ''}"
