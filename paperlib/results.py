@@ -35,23 +35,25 @@ from .reference import get
 
 RESULTS_NAME = "results.json"
 
-#: Largest relative spread of each recorded quantity (over its bound and achieved value)
-#: between three numerical environments on the engine of 1a35b60: the values that machine
-#: committed in ``figures/results.json``, and ``tests/benchmark_spread.py`` on a second
-#: machine under its default OpenBLAS kernel (AVX-512) and under OPENBLAS_CORETYPE=Prescott
-#: with NPY_DISABLE_CPU_FEATURES down to numpy's baseline and one thread; widened to the
-#: values the engine issue reports for a fourth (mixed.gamma2 bound 0.180161). scaled.alpha
-#: is a grid value (step 0.1).
+#: Largest relative spread of each recorded quantity (over its bound and achieved value),
+#: measured on the engine of the synthesis subpackage by two benchmarks, the larger kept:
+#: ``tests/benchmark_spread.py`` under the default OpenBLAS kernel (AVX-512) against
+#: OPENBLAS_CORETYPE=Prescott with numpy's SIMD dispatch at its baseline and one thread
+#: (hinf 3.9e-4, h2 1.6e-5, mixed 2.2e-5 / 3.3e-5 / 1.3e-5, scaled 1.8e-5 / 5.9e-5 / 7.4e-5),
+#: and ``tests/benchmark_perturbation.py`` (plant data times 1 + 1e-10 N(0, 1), 10 seeds:
+#: hinf 5.2e-4, h2 4.7e-4, mixed 7.2e-4, scaled 4.4e-3; an index moves by at most twice its
+#: levels). The optima are not attained on the beam, so where the solver stops moves with
+#: round-off. scaled.alpha is a grid value (step 0.1).
 SPREAD: dict[str, float] = {
-    "hinf_alone.gamma1": 1.1e-4,
-    "h2_alone.gamma2": 9.6e-4,
-    "mixed.gamma1": 6.5e-4,
-    "mixed.gamma2": 1.8e-3,
-    "mixed.index": 1.8e-3,
+    "hinf_alone.gamma1": 5.2e-4,
+    "h2_alone.gamma2": 4.7e-4,
+    "mixed.gamma1": 7.2e-4,
+    "mixed.gamma2": 7.2e-4,
+    "mixed.index": 1.4e-3,
     "scaled.alpha": 0.05,
-    "scaled.gamma1": 1.3e-3,
-    "scaled.gamma2": 1.8e-3,
-    "scaled.index": 2.8e-3,
+    "scaled.gamma1": 4.4e-3,
+    "scaled.gamma2": 4.4e-3,
+    "scaled.index": 8.8e-3,
 }
 #: Spread assumed for a quantity not in :data:`SPREAD` (three digits).
 DEFAULT_SPREAD = 1e-4
