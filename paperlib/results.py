@@ -80,6 +80,58 @@ def digits(name: str) -> int:
 DEVIATION_DIGITS = 2
 
 
+def spread_rtol(*names: str) -> float:
+    """Relative uncertainty to print values of the kind of quantities ``names`` with:
+    :data:`SPREAD_MARGIN` times their largest :data:`SPREAD` (:data:`DEFAULT_SPREAD` if
+    unknown).
+
+    Examples
+    --------
+    >>> spread_rtol("hinf_alone.gamma1") == SPREAD_MARGIN * SPREAD["hinf_alone.gamma1"]
+    True
+    """
+    return SPREAD_MARGIN * max(SPREAD.get(n, DEFAULT_SPREAD) for n in names)
+
+
+def format_uncertain(x: float, err: float, signed: bool = False) -> str:
+    """``x`` known to +-``err``, printed with the digits that ``x - err`` and ``x + err`` share.
+
+    The rendering is the same for every value in the interval unless a rounding boundary
+    falls inside it, in which case fewer digits are used (down to one); an interval that
+    contains 0 prints as "0" (so a sign that round-off decides is not printed). This is
+    how unchecked notebook cells print design-derived numbers that move between machines.
+
+    Raises
+    ------
+    ValueError
+        ``err`` negative or not finite.
+
+    Examples
+    --------
+    >>> format_uncertain(0.0345, 1e-6), format_uncertain(0.0345, 2e-4)
+    ('0.0345', '0.03')
+    >>> format_uncertain(9.63, 0.05, signed=True)
+    '+10'
+    >>> format_uncertain(-0.02, 0.05, signed=True)
+    '0'
+    """
+    if not (math.isfinite(err) and err >= 0):
+        raise ValueError(f"err = {err!r} is out of range: allowed a finite value >= 0")
+    if not math.isfinite(x):
+        return str(x)
+    lo, hi = x - err, x + err
+    if lo <= 0.0 <= hi:
+        return "0"
+    sign = "+" if signed else ""
+    def shown(v: float, d: int) -> str:
+        return f"{float(f'{v:.{d}g}'):{sign}g}"
+
+    for d in (4, 3, 2, 1):
+        if shown(lo, d) == shown(hi, d):
+            return shown(lo, d)
+    return shown(x, 1)
+
+
 def deviation(name: str, ours: float) -> float:
     """(ours - paper) / |paper| from the unrounded value, to :data:`DEVIATION_DIGITS` digits.
 

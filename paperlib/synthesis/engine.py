@@ -21,7 +21,7 @@ from .conditioning import _candidates
 from .lmis import _base_structure, _FixedXProblem, _nh_zero, _Problem, _Structure, _values
 from .options import AXIS_RTOL, CAP_RTOL, MIN_WEIGHT, SynthesisOptions
 from .preprocess import _as_statespace, _Plant, _prepare, _Spec
-from .reconstruct import _reconstruct, _unscale_controller
+from .reconstruct import _exact_d2_zero, _reconstruct, _unscale_controller
 from .records import Certificate, Design, SynthesisInfo
 from .scaling import _scaled_by_probe
 from .solver import SolveResult, _solve_with_retries
@@ -118,6 +118,8 @@ class Synthesizer:
             iters, t_solve = iters + cand.iterations, t_solve + cand.solve_time
             if cand.sol is None:
                 continue
+            if d2_zero:
+                cand = dataclasses.replace(cand, sol=_exact_d2_zero(pl, spec.nz2, cand.sol))
             try:
                 design = _finish(P, pl, spec, cand, opts, certificate, nh_zero)
             except (VerificationError, SolverError) as exc:

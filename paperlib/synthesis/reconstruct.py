@@ -43,3 +43,19 @@ def _unscale_controller(pl: _Plant, Ak, Bk, Ck, Dk) -> tuple[np.ndarray, ...]:
     Dk = pl.su[:, None] * Dk / pl.sy[None, :]
     return Ak, Bk, Ck, Dk
 
+
+
+def _exact_d2_zero(pl: _Plant, nz2: int, sol: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """``sol`` with Nh moved to the nearest point of D11_2 + D12_2 Nh D21 = 0 (least squares).
+
+    The equality is solved by the LMI stage only to the solver's tolerance; the residue
+    (about 1e-9) is a genuine feedthrough of the H2 channel, whose H2 norm is then infinite
+    (verification rejected designs on COMPleib's AC7, AC9 and TMD for it). The correction
+    ``dN = -pinv(D12_2) R pinv(D21)`` is of the residue's size, so the LMI's certificate is
+    unaffected beyond the verification tolerance.
+    """
+    nz = pl.C1.shape[0]
+    D11, D12 = pl.D11[nz - nz2:], pl.D12[nz - nz2:]
+    Nh = sol["Nh"]
+    R = D11 + D12 @ Nh @ pl.D21
+    return dict(sol, Nh=Nh - np.linalg.pinv(D12) @ R @ np.linalg.pinv(pl.D21))
