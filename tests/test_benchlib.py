@@ -81,7 +81,8 @@ def test_reference_reverified(rec):
     # not-settled references come from ill-conditioned loops (smallest eps): their H2 from
     # the Lyapunov solves moved by 7e-4 (DLR1) and 2e-5 (ROC4) between BLAS thread counts;
     # they are not used by the engine assertion below
-    rel = 1e-6 if rec["settled"] else 1e-2
+    # settled: 1e-5 (NN9 H-inf moved by 1.1e-6 under the second OpenBLAS kernel of CI)
+    rel = 1e-5 if rec["settled"] else 1e-2
     assert again["achieved"] == pytest.approx(rec["reference"], rel=rel)
     if rec["kind"] == "h2" and rec["settled"]:   # controllability and observability Gramians
         assert v["achieved_ctrb"] == pytest.approx(v["achieved_obs"], rel=1e-6)

@@ -23,6 +23,10 @@ MIN_WEIGHT = 1e-6   # smallest objective weight used for a level variable (see h
 #: is uncontrollable (unobservable); relative to the block's norm on the balanced data.
 PBH_RTOL = 1e-10
 
+#: Tolerance of the minimal realization of a transfer-function plant, relative to the
+#: Frobenius norm of [[A, B], [C, D]] of its direct realization (SGC's plant: 6 states
+#: reduced to 3 at 1e-12 .. 1e-6 under both OpenBLAS kernels tested, not at the default).
+TF_MINREAL_RTOL = 1e-10
 TIME_SCALE_RTOL = 1e-6   # poles below this times the fastest count as 0 for the time scale
 
 #: Largest coefficient of the objective as the solver sees it (levels of the normalised

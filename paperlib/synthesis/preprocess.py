@@ -20,7 +20,7 @@ import scipy.linalg as sla
 from ..errors import NotStabilizableError
 from ..norms import certainly_stable_eigenvalues
 from ..validate import check_int as _check_int
-from .options import PBH_RTOL, TIME_SCALE_RTOL, SynthesisOptions
+from .options import PBH_RTOL, TF_MINREAL_RTOL, TIME_SCALE_RTOL, SynthesisOptions
 from .records import Scaling
 
 
@@ -102,8 +102,12 @@ def _as_statespace(P: Any) -> ct.StateSpace:
     if given_tf:
         # a transfer function has no internal states of its own: realize it minimally (the
         # direct tf -> ss realization is not minimal for MIMO: 75 states for the beam's
-        # 13-state H-inf plant, with a spurious uncontrollable mode at s = +0.0427)
-        P = ct.minreal(ct.ss(P), verbose=False)
+        # 13-state H-inf plant, with a spurious uncontrollable mode at s = +0.0427; SGC's
+        # 3-state plant came out with 3 states here and 6 (each pole twice) under another
+        # OpenBLAS kernel, which minreal's default tolerance kept)
+        S = ct.ss(P)
+        scale = float(np.linalg.norm(np.block([[S.A, S.B], [S.C, S.D]]))) if S.nstates else 0.0
+        P = ct.minreal(S, tol=TF_MINREAL_RTOL * scale if scale > 0 else None, verbose=False)
     if not isinstance(P, ct.StateSpace):
         raise ValueError(f"P must be a control.StateSpace or TransferFunction, got "
                          f"{type(P).__name__}")
