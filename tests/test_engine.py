@@ -190,3 +190,14 @@ def test_undamped_plant_error_names_the_poles():
     msg = str(info.value)
     assert "optimisation stage" in msg and "undamped poles" in msg and "36.41j" in msg
     assert info.value.status == "solver_error"
+
+
+def test_uncapped_lmis_are_never_called_infeasible():
+    """Without a cap the level is free, so the LMIs of a stabilizable plant are feasible.
+    COMPleib's FS (H-inf optimum about 7.8e4, D21 = 0) was declared infeasible by Clarabel
+    in 10 iterations under every normalisation; the probe now retries with z scaled down
+    and the design is within 0.1 % of the verified SLICOT reference 77918.6."""
+    from tests import benchlib
+    plant = benchlib.load_plants()["FS"]
+    d = hinfsyn_lmi(plant.statespace(), plant.ny, plant.nu)
+    assert d.gamma1 == pytest.approx(77918.6, rel=1e-3)

@@ -41,6 +41,9 @@ OBJECTIVE_WEIGHT = 10.0
 
 #: Objective weights tried, in order, by the first probe solve (levels not yet O(1)).
 PROBE_WEIGHTS = (OBJECTIVE_WEIGHT, 1.0, 0.1)
+#: Factors on the z scale tried, in order, by the first probe solve when the solver fails or
+#: calls the (uncapped, hence always feasible) LMIs infeasible.
+PROBE_Z_FACTORS = (1.0, 1e-2, 1e-4)
 
 LEVEL_RANGE = (1e-2, 1e2)   # scaled levels mu, nu outside this range trigger a z rescaling
 XB_COND_MAX = 1e6   # cond([[Y, I], [I, X]]) above this triggers a Lyapunov balancing

@@ -10,10 +10,10 @@ import dataclasses
 
 import numpy as np
 
-from ..errors import SolverError, SynthesisError
+from ..errors import InfeasibleError, SolverError, SynthesisError
 from .lmis import _Structure, _values
-from .options import (LEVEL_RANGE, PROBE_OPTIONS, PROBE_TOL, PROBE_WEIGHTS, XB_COND_MAX,
-                      SynthesisOptions)
+from .options import (LEVEL_RANGE, PROBE_OPTIONS, PROBE_TOL, PROBE_WEIGHTS, PROBE_Z_FACTORS,
+                      XB_COND_MAX, SynthesisOptions)
 from .preprocess import _Plant, _Spec, _with_probe_scaling
 from .solver import _solve_with_retries
 
@@ -87,20 +87,25 @@ def _scaled_by_probe(owner, pl: _Plant, spec: _Spec, base: dict, opts: Synthesis
     iters, t_solve, zs, T = 0, 0.0, pl.zs, None
     try:
         for step in ("level", "lyapunov"):
-            work = _with_probe_scaling(pl, zs, T)
-            att = None
+            att, work = None, None
             # before the level step the levels may be far from 1: try smaller objective
             # weights if the first fails (SGC's plant realized from its transfer function:
-            # every solve failed at weight 10 and 1 from the unscaled start, 0.1 worked)
-            for weight in (PROBE_WEIGHTS if step == "level" else PROBE_WEIGHTS[:1]):
+            # every solve failed at weight 10 and 1 from the unscaled start, 0.1 worked), and
+            # smaller z scales if the solver calls the LMIs infeasible (impossible without a
+            # cap: the level is free; COMPleib's FS, H-inf level 7.8e4, was "infeasible" in
+            # 10 iterations at every weight)
+            tries = [(z, w) for z in PROBE_Z_FACTORS for w in PROBE_WEIGHTS]
+            for k, (zf, weight) in enumerate(tries if step == "level" else [(1.0, PROBE_WEIGHTS[0])]):
+                work = _with_probe_scaling(pl, zs * zf, T)
                 try:
                     att = _solve_with_retries(prob, _values(work, spec, popts, weight), popts,
                                               "probe")
                     break
-                except SolverError:
-                    if weight == PROBE_WEIGHTS[-1] or step != "level":
+                except (SolverError, InfeasibleError):
+                    if step != "level" or k == len(tries) - 1:
                         raise
             iters, t_solve = iters + att.iterations, t_solve + att.solve_time
+            zs = work.zs
             sol = prob.values()
             Tn = _lyapunov_transform(sol)
             T = Tn if T is None else (T if Tn is None else T @ Tn)
