@@ -14,10 +14,16 @@ class SynthesisError(RuntimeError):
         Human-readable explanation.
     status : str, optional
         Solver status (cvxpy/Clarabel) or verification stage that failed.
+
+    Attributes
+    ----------
+    message, status : str
+        The explanation without the status suffix (for wrapping errors), and the status.
     """
 
     def __init__(self, message: str, status: str | None = None):
         super().__init__(message if status is None else f"{message} [status: {status}]")
+        self.message = message
         self.status = status
 
 

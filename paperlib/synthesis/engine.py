@@ -104,7 +104,7 @@ class Synthesizer:
         except SolverError as exc:
             if spec.mu_max is not None:
                 self._check_cap_feasible(P, nmeas, ncon, spec, opts)
-            raise SolverError(f"{_strip_status(exc)}{_axis_hint(pl.A, pl.w0)}",
+            raise SolverError(f"{exc.message}{_axis_hint(pl.A, pl.w0)}",
                               status=exc.status) from exc
         certificate = _certificate(att.result, spec, att.tol, values["objective_unit"])
         iters, t_solve = att.iterations + it0, att.solve_time + ts0
@@ -167,10 +167,6 @@ class Synthesizer:
             raise InfeasibleError(f"hinf_max = {cap:.6g} is below the H-inf optimum of the "
                                   f"z_inf channel (achieved {best.gamma1:.6g})",
                                   status="hinf_max_below_optimum")
-
-
-def _strip_status(exc: SolverError) -> str:
-    return str(exc).replace(f" [status: {exc.status}]", "")
 
 
 def _axis_hint(A: np.ndarray, w0: float) -> str:

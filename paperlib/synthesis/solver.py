@@ -148,7 +148,6 @@ def _solve_with_retries(prob, values: dict, opts: SynthesisOptions, stage: str) 
             raise
         except SolverError as exc:
             error = exc
-    msg = str(error).replace(f" [status: {error.status}]", "")
     raise SolverError(f"the {stage} stage failed at all {tries} solver settings tried "
-                      f"(tolerances {tols}, regularizations {regs}); the last: {msg}",
+                      f"(tolerances {tols}, regularizations {regs}); the last: {error.message}",
                       status=error.status) from error
