@@ -241,6 +241,78 @@ def record(name: str, ours: float, bound: float | None = None, achieved: float |
     _merge(path, lambda data: data["quantities"].__setitem__(name, row))
 
 
+def finding_digits(spread: float) -> int:
+    """Significant digits kept for a finding whose measured relative spread is ``spread``.
+
+    The same rule as :func:`digits`: the last stored digit is at least
+    :data:`SPREAD_MARGIN` times the spread; an exact (integer-valued) finding passes 0.
+
+    Raises
+    ------
+    ValueError
+        If ``spread`` is negative or not finite.
+
+    Examples
+    --------
+    >>> finding_digits(1e-4), finding_digits(0.0)
+    (3, 6)
+    """
+    if not (math.isfinite(spread) and spread >= 0):
+        raise ValueError(f"spread = {spread!r} is out of range: allowed a finite value >= 0")
+    if spread == 0:
+        return FINDING_MAX_DIGITS
+    return max(1, min(FINDING_MAX_DIGITS, math.floor(-math.log10(SPREAD_MARGIN * spread))))
+
+
+#: Digits of a finding with zero spread (an integer such as a controller order).
+FINDING_MAX_DIGITS = 6
+
+
+def record_finding(name: str, value: float, spread: float, notebook: str = "",
+                   path: Path | None = None) -> None:
+    """Store a result that has no paper counterpart (``findings`` block of the record).
+
+    Issues 12, 13 and 15 add numbers the paper does not print (the engineering view of the
+    final controller, the true trade-off, the calibrated reading). Each is stored under
+    ``data["findings"][name]`` as ``{"value", "spread", "digits", "notebook"}``, rounded to
+    :func:`finding_digits` of its measured relative ``spread``; the stale check compares it
+    with ten times that spread.
+
+    Parameters
+    ----------
+    name : str
+        Dotted name, e.g. ``"engineering.k_order_reduced"``.
+    value : float
+        The number (finite).
+    spread : float
+        Its measured relative spread between numerical environments (0 for exact integers).
+    notebook : str
+        Notebook that computed it.
+    path : pathlib.Path, optional
+        File to merge into; default :func:`results_path`.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is empty, ``value`` is not finite or ``spread`` is out of range
+        (nothing is written).
+
+    Examples
+    --------
+    >>> record_finding("engineering.k_order_reduced", 5, spread=0.0)  # doctest: +SKIP
+    """
+    if not isinstance(name, str) or not name.strip():
+        raise ValueError(f"name = {name!r} is not allowed: expected a non-empty dotted name")
+    d = finding_digits(spread)
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"results.json cannot store a non-finite number ({value}) for {name}")
+    row = {"value": float(f"{value:.{d - 1}e}"), "spread": float(spread), "digits": d,
+           "notebook": notebook}
+    path = results_path() if path is None else path
+    _merge(path, lambda data: data.setdefault("findings", {}).__setitem__(name, row))
+
+
 def record_reading(reading: dict[str, Any], path: Path | None = None) -> None:
     """Store the default reading's options (``Reading.describe()``) in this run's record."""
     path = results_path() if path is None else path

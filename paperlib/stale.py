@@ -130,6 +130,22 @@ def _results_problems(committed: Path, run: Path) -> list[str]:
             a, b = old[name].get(field), new[name].get(field)
             if not _close(a, b, max(abs(a or 0.0), abs(b or 0.0)) or 1.0, rtol):
                 problems.append(f"{name}.{field}: committed {a!r}, run {b!r} (allowed {rtol:g})")
+    problems.extend(_findings_problems(json.loads(committed.read_text()).get("findings", {}),
+                                       json.loads(run.read_text()).get("findings", {})))
+    return problems
+
+
+def _findings_problems(old: Mapping, new: Mapping) -> list[str]:
+    """Findings (:func:`paperlib.results.record_finding`) that differ beyond 10 x spread."""
+    problems = []
+    for name in sorted(set(old) | set(new)):
+        if name not in old or name not in new:
+            problems.append(f"{name} only in the {'run' if name in new else 'committed record'}")
+            continue
+        a, b = old[name]["value"], new[name]["value"]
+        rtol = SPREAD_MARGIN * max(old[name]["spread"], new[name]["spread"])
+        if not _close(a, b, max(abs(a), abs(b)) or 1.0, rtol, digits=old[name]["digits"]):
+            problems.append(f"{name}: committed {a!r}, run {b!r} (allowed {rtol:g})")
     return problems
 
 

@@ -69,3 +69,31 @@ def test_no_run_folder(tmp_path):
     with pytest.raises(FileNotFoundError, match="no run output"):
         stale.check(tmp_path / "none", tmp_path)
     assert stale.main([str(tmp_path / "none")]) == 2
+
+
+def test_findings_compared_at_ten_times_their_spread(dirs, tmp_path):
+    from paperlib import results
+    for folder, value in ((dirs[0], 2.50), (dirs[1], 2.51)):
+        results.record_finding("engineering.margin", value, spread=1e-3, notebook="09",
+                               path=folder / "results.json")
+    assert stale.check(dirs[1], dirs[0]) == []              # 0.4 % < 10 x 1e-3 (+1 digit)
+    results.record_finding("engineering.margin", 2.8, spread=1e-3, path=dirs[1] / "results.json")
+    assert any("engineering.margin: committed 2.5" in p for p in stale.check(dirs[1], dirs[0]))
+    data = json.loads((dirs[1] / "results.json").read_text())
+    data["findings"].pop("engineering.margin")
+    (dirs[1] / "results.json").write_text(json.dumps(data))
+    assert any("engineering.margin only in the committed record" in p
+               for p in stale.check(dirs[1], dirs[0]))
+
+
+def test_record_finding_rounds_to_its_spread_and_rejects_bad_input(tmp_path):
+    from paperlib import results
+    path = tmp_path / "results.json"
+    results.record_finding("true_tradeoff.gap", 0.0012345678, spread=1e-4, path=path)
+    row = json.loads(path.read_text())["findings"]["true_tradeoff.gap"]
+    assert row == {"value": 0.00123, "spread": 1e-4, "digits": 3, "notebook": ""}
+    with pytest.raises(ValueError, match="spread"):
+        results.record_finding("x.y", 1.0, spread=-1.0, path=path)
+    with pytest.raises(ValueError, match="non-finite"):
+        results.record_finding("x.y", float("nan"), spread=0.0, path=path)
+    assert "x.y" not in json.loads(path.read_text())["findings"]
