@@ -11,8 +11,9 @@ STAMP  := $(VENV)/.environment.lock.stamp
 # Subset of notebooks for `make reproduce`, by number prefix: make reproduce NB="02 03"
 NB     ?=
 
-# nbval's notebook runs write their figures and records here (never into figures/); the
-# stale check then compares them with the committed record.
+# nbval's notebook runs write their figures and records here (never into figures/), and share
+# a design store in it (each design computed once per test run); the stale check then
+# compares them with the committed record.
 NBVAL_OUT := build/nbval
 # A second numerical environment (another OpenBLAS kernel that every CPU of the architecture
 # runs, numpy's SIMD dispatch reduced to its baseline, one thread): `make test-env2`.
@@ -58,7 +59,7 @@ test: $(STAMP)
 	@rc=0; $(PY) -m pytest tests/ || rc=$$?; \
 	  if [ $$rc -eq 5 ]; then echo "pytest: no tests collected in tests/"; elif [ $$rc -ne 0 ]; then exit $$rc; fi
 	@rm -rf $(NBVAL_OUT)
-	@rc=0; PAPERLIB_OUTPUT_DIR=$(NBVAL_OUT) $(PY) -m pytest --nbval-lax --nbval-current-env notebooks/ || rc=$$?; \
+	@rc=0; PAPERLIB_OUTPUT_DIR=$(NBVAL_OUT) PAPERLIB_DESIGN_STORE=$(NBVAL_OUT)/designs $(PY) -m pytest --nbval-lax --nbval-current-env notebooks/ || rc=$$?; \
 	  if [ $$rc -eq 5 ]; then echo "pytest: no notebooks collected in notebooks/"; elif [ $$rc -ne 0 ]; then exit $$rc; fi
 	$(PY) -m paperlib.stale $(NBVAL_OUT)
 

@@ -20,7 +20,7 @@ import os
 from pathlib import Path
 
 __all__ = ["REPO_ROOT", "FIGURES_DIR", "NOTEBOOKS_DIR", "README_PATH", "BUILD_DIR",
-           "SCRATCH_DIR", "OUTPUT_ENV", "output_dir", "committed_results"]
+           "SCRATCH_DIR", "OUTPUT_ENV", "STORE_ENV", "output_dir", "committed_results"]
 
 #: The repository's root folder (the parent of the ``paperlib`` package).
 REPO_ROOT: Path = Path(__file__).resolve().parent.parent
@@ -37,6 +37,10 @@ SCRATCH_DIR: Path = BUILD_DIR / "scratch"
 #: Environment variable naming the output folder (set by :mod:`paperlib.reproduce` for its
 #: staging folder, by ``make test`` for nbval's runs); unset means :data:`SCRATCH_DIR`.
 OUTPUT_ENV: str = "PAPERLIB_OUTPUT_DIR"
+#: Environment variable naming the folder of the design store
+#: (:class:`paperlib.synthesis.store.DesignStore`); set by ``make reproduce`` and ``make
+#: test`` to an empty folder inside :data:`BUILD_DIR`, unset means no store.
+STORE_ENV: str = "PAPERLIB_DESIGN_STORE"
 
 
 def output_dir() -> Path:

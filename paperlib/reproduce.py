@@ -14,6 +14,10 @@ substitutes ``sys.executable``), working directory ``notebooks/``, no parameters
 and kernel, with one BLAS thread each; notebook 07, which reads the records of 03-05, starts
 after them (:data:`DEPENDS`).
 
+**Each design once.** The kernels share a design store (:mod:`paperlib.synthesis.store`,
+``build/reproduce/designs/``, emptied at the start of every run): a design that two notebooks
+need (notebook 07 repeats the default reading's designs of 03-05) is computed once in the run.
+
 **The run is staged, then published at once.** Notebooks are executed into
 ``build/reproduce/notebooks/`` and write their figures, figure data and ``results.json``
 into ``build/reproduce/figures/`` (the kernels get :data:`paperlib.paths.OUTPUT_ENV`). A full
@@ -44,7 +48,8 @@ from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from .paths import BUILD_DIR, FIGURES_DIR, NOTEBOOKS_DIR, OUTPUT_ENV, README_PATH, REPO_ROOT
+from .paths import (BUILD_DIR, FIGURES_DIR, NOTEBOOKS_DIR, OUTPUT_ENV, README_PATH, REPO_ROOT,
+                    STORE_ENV)
 from .validate import check_int
 
 KERNEL_NAME = "python3"
@@ -383,6 +388,8 @@ def reproduce(notebooks: Sequence[Path], layout: Layout = Layout(), full: bool =
     check_int("lanes", lanes, 1, 16)
     prepare_stage(layout, full)
     os.environ[OUTPUT_ENV] = str(layout.stage / "figures")
+    # designs computed once per run and shared by the notebooks (emptied with the stage)
+    os.environ[STORE_ENV] = str(layout.stage / "designs")
     total = time.perf_counter()
     pending, running = _order(notebooks), {}
     failed = None

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from .synthesis import SynthesisError, Synthesizer, h2hinfsyn_lmi, mixed_index
+from .synthesis.store import pack_statespace, unpack_statespace
 
 __all__ = ["SweepPoint", "pareto_sweep", "alpha_sweep", "refine_alpha", "successful",
            "failed", "best_point", "START_METHOD"]
@@ -155,29 +156,17 @@ def _evaluate(P: Any, nmeas: int, ncon: int, nz2: int, parameter: float, a1: flo
 
 
 def _pack(P: Any) -> tuple:
-    """Picklable form of a StateSpace (python-control's StateSpace itself is not picklable)."""
+    """Picklable form of a plant (:func:`paperlib.synthesis.store.pack_statespace`)."""
     import control as ct
 
     if isinstance(P, ct.TransferFunction):
         P = ct.ss(P)
-    if not isinstance(P, ct.StateSpace):
-        return ("raw", P)    # anything else is sent as it is (must be picklable)
-    return (np.asarray(P.A), np.asarray(P.B), np.asarray(P.C), np.asarray(P.D),
-            list(P.input_labels), list(P.output_labels), P.name)
-
-
-def _unpack(packed: tuple) -> Any:
-    import control as ct
-
-    if isinstance(packed[0], str):   # ("raw", P)
-        return packed[1]
-    A, B, C, D, inputs, outputs, name = packed
-    return ct.ss(A, B, C, D, inputs=inputs, outputs=outputs, name=name)
+    return pack_statespace(P)
 
 
 def _init_worker(packed: tuple, nmeas: int, ncon: int, nz2: int, kwargs: dict[str, Any],
                  design: Callable[..., Any]) -> None:
-    _WORKER.update(P=_unpack(packed), nmeas=nmeas, ncon=ncon, nz2=nz2, kwargs=kwargs,
+    _WORKER.update(P=unpack_statespace(packed), nmeas=nmeas, ncon=ncon, nz2=nz2, kwargs=kwargs,
                    design=design, synthesizer=Synthesizer())
 
 

@@ -113,6 +113,7 @@ def snapshot(layout):
 @pytest.fixture
 def restore_output_env(monkeypatch):
     monkeypatch.delenv(paths.OUTPUT_ENV, raising=False)   # reproduce sets it; undo afterwards
+    monkeypatch.delenv(paths.STORE_ENV, raising=False)
 
 
 def test_successful_run_publishes_figures_record_notebooks_and_readme(tmp_path, restore_output_env):
@@ -159,6 +160,19 @@ def test_interrupted_run_leaves_every_committed_file_untouched(tmp_path):
     proc.communicate(timeout=120)
     assert proc.returncode != 0
     assert snapshot(layout) == before
+
+
+def test_every_run_starts_with_an_empty_design_store(tmp_path, restore_output_env):
+    check = ("import os, pathlib\n"
+             "store = pathlib.Path(os.environ['PAPERLIB_DESIGN_STORE'])\n"
+             "assert store.name == 'designs' and store.parent.name == 'reproduce'\n"
+             "assert not (store / 'earlier.pickle').exists()")
+    layout = tiny_repo(tmp_path, second_cell=check)
+    for full, selection in ((True, ()), (False, ["02"])):
+        (layout.stage / "designs").mkdir(parents=True, exist_ok=True)
+        (layout.stage / "designs" / "earlier.pickle").write_bytes(b"from an earlier run")
+        assert reproduce.reproduce(reproduce.discover(selection, layout.notebooks), layout,
+                                   full=full) == 0
 
 
 def test_subset_run_keeps_the_other_figures(tmp_path, restore_output_env):

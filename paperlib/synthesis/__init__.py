@@ -40,8 +40,9 @@ Modules, one per stage: :mod:`.options` (options and every tuning constant),
 :mod:`.preprocess` (checks and normalisation), :mod:`.lmis` (the LMIs), :mod:`.solver`
 (Clarabel, certificate, retries), :mod:`.scaling` (probe), :mod:`.conditioning`,
 :mod:`.reconstruct`, :mod:`.engine` (:class:`Synthesizer`, the driver), :mod:`.records`
-(:class:`Design`, :class:`SynthesisInfo`, :class:`Certificate`, :class:`Scaling`) and
-:mod:`.api` (the public functions). The engine knows nothing of the paper's plant.
+(:class:`Design`, :class:`SynthesisInfo`, :class:`Certificate`, :class:`Scaling`),
+:mod:`.api` (the public functions) and :mod:`.store` (designs on disk, so a run computes
+each design once). The engine knows nothing of the paper's plant.
 """
 from __future__ import annotations
 
@@ -51,8 +52,9 @@ from .api import h2hinfsyn_lmi, h2syn_lmi, hinfsyn_lmi
 from .engine import Synthesizer
 from .options import SynthesisOptions, lmilab_options
 from .records import Certificate, Design, Scaling, SynthesisInfo, mixed_index
+from .store import DesignStore
 
-__all__ = ["Certificate", "Design", "Scaling", "SynthesisInfo", "SynthesisOptions",
+__all__ = ["Certificate", "Design", "DesignStore", "Scaling", "SynthesisInfo", "SynthesisOptions",
            "Synthesizer", "hinfsyn_lmi", "h2syn_lmi", "h2hinfsyn_lmi", "lmilab_options",
            "mixed_index", "SynthesisError", "SolverError", "InfeasibleError",
            "NotStabilizableError", "VerificationError"]

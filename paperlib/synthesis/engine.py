@@ -25,6 +25,7 @@ from .reconstruct import _exact_d2_zero, _reconstruct, _unscale_controller
 from .records import Certificate, Design, SynthesisInfo
 from .scaling import _scaled_by_probe
 from .solver import SolveResult, _solve_with_retries
+from .store import DesignStore
 
 __all__ = ["Synthesizer"]
 
@@ -39,6 +40,12 @@ class Synthesizer:
     functions (:func:`~paperlib.synthesis.hinfsyn_lmi`, ...) use a fresh synthesizer per
     call unless one is passed as ``synthesizer=``; nothing is kept between calls otherwise.
 
+    ``store`` (a :class:`~paperlib.synthesis.store.DesignStore`) keeps verified designs on
+    disk under the hash of their inputs, so a design needed again (by another notebook or
+    process of the same run) is read instead of recomputed; the default takes the store
+    named by ``$PAPERLIB_DESIGN_STORE`` (set by ``make reproduce`` and ``make test`` to an
+    empty folder in ``build/``), or none.
+
     Examples
     --------
     >>> from paperlib.synthesis import Synthesizer, h2hinfsyn_lmi
@@ -47,7 +54,15 @@ class Synthesizer:
     ...            for a in (0.2, 0.5, 0.8)]                              # doctest: +SKIP
     """
 
-    def __init__(self) -> None:
+    def __init__(self, store: DesignStore | None | str = "environment") -> None:
+        if isinstance(store, str):
+            if store != "environment":
+                raise ValueError(f"store = {store!r} is not allowed: expected a DesignStore, "
+                                 "None or 'environment'")
+            store = DesignStore.from_environment()
+        elif store is not None and not isinstance(store, DesignStore):
+            raise TypeError(f"store must be a DesignStore or None, got {type(store).__name__}")
+        self.store = store
         self._problems: dict[_Structure, _Problem] = {}
         self._fixed_x: dict[_Structure, _FixedXProblem] = {}
         self.probes: dict[bytes, tuple[float, np.ndarray | None]] = {}
@@ -73,9 +88,22 @@ class Synthesizer:
         InfeasibleError, NotStabilizableError, SolverError, VerificationError
             See :mod:`paperlib.errors`; every error carries the failed stage's status.
         """
-        t_start = time.perf_counter()
         from_tf = isinstance(P, ct.TransferFunction)
         P = _as_statespace(P)
+        if self.store is None:
+            return self._compute(P, nmeas, ncon, spec, opts, from_tf)
+        key = self.store.key(P, nmeas, ncon, (spec, from_tf), opts)
+        stored = self.store.load(key)
+        if stored is not None:
+            return stored
+        design = self._compute(P, nmeas, ncon, spec, opts, from_tf)
+        self.store.save(key, design)
+        return design
+
+    def _compute(self, P: ct.StateSpace, nmeas: int, ncon: int, spec: _Spec,
+                 opts: SynthesisOptions, from_tf: bool) -> Design:
+        """Every stage of :meth:`design` (no store)."""
+        t_start = time.perf_counter()
         try:
             pl = _prepare(P, nmeas, ncon, spec, opts)
         except NotStabilizableError as exc:
