@@ -39,6 +39,8 @@ from numbers import Real
 import control
 import numpy as np
 
+from . import norms
+
 __all__ = [
     "W_f", "T_id", "S_id", "W_r", "W_u", "W_s", "W_T",
     "check_weight", "frequency_response", "multiplicative_error", "critical_frequencies",
@@ -266,12 +268,21 @@ def frequency_response(sys, omega: Iterable[float], output: str | int = 0,
         Frequencies [rad/s], >= 0.
     output, input : str or int
         Channel (signal name or index), e.g. ``output="p_tip"``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, same length as ``omega`` (:func:`paperlib.norms.frequency_response`).
+
+    Raises
+    ------
+    ValueError
+        If ``omega`` is not a 1-D array of finite frequencies >= 0.
     """
     omega = np.asarray(omega, dtype=float)
     if omega.ndim != 1 or not np.all(np.isfinite(omega)) or np.any(omega < 0):
         raise ValueError("omega must be a 1-D array of finite frequencies >= 0")
-    sub = sys[output, input]
-    return np.asarray(sub(1j * omega, squeeze=False), dtype=complex).reshape(-1)
+    return norms.frequency_response(sys[output, input], omega)[:, 0, 0]
 
 
 def multiplicative_error(G_true, G_design, omega: Iterable[float],

@@ -7,6 +7,7 @@ import warnings
 import control as ct
 import numpy as np
 import pytest
+import scipy.linalg as sla
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -869,3 +870,64 @@ def test_stability_decision_invariant_to_time_and_state_units(name, sys, stable,
     Gs = _scaled(sys, 1e3, 1e-3, np.logspace(-6, 6, n), c)
     assert is_stable(Gs) is stable and is_stable(sys) is stable
     assert (hinf_norm(Gs) < np.inf) is stable
+
+
+# ---------------------------------------------------------------------------------------------
+# frequency_response: Schur form + vectorised back substitution
+# ---------------------------------------------------------------------------------------------
+def test_frequency_response_partial_fractions_of_a_stiff_block_diagonal_system():
+    """Poles from 1e-3 to 1e5 rad/s, two lightly damped pairs and a double integrator: the
+    response equals the sum of its partial fractions, evaluated term by term, to 1e-11
+    (at the 1e-4-damped resonance an eigenvalue error of eps |lambda| alone is 2e-12)."""
+    poles = [-1e-3, -2.0, -1e5]
+    pairs = [(1e-4, 36.4), (5e-3, 588.0)]         # (damping, natural frequency)
+    blocks, Bs, Cs = [], [], []
+    for p in poles:
+        blocks.append(np.array([[p]]))
+        Bs.append([[1.0]])
+        Cs.append([[abs(p) ** 0.5]])
+    for z, wn in pairs:
+        wd = wn * np.sqrt(1 - z * z)
+        blocks.append(np.array([[-z * wn, wd], [-wd, -z * wn]]))
+        Bs.append([[0.0], [1.0]])
+        Cs.append([[1.0, 0.0]])
+    blocks.append(np.array([[0.0, 1.0], [0.0, 0.0]]))       # 1/s^2
+    Bs.append([[0.0], [1.0]])
+    Cs.append([[1.0, 0.0]])
+    A = sla.block_diag(*blocks)
+    B, C = np.vstack(Bs), np.hstack(Cs)
+    G = ct.ss(A, B, C, [[0.5]])
+    w = np.concatenate([np.logspace(-4, 6, 301), [36.4 * np.sqrt(1 - 2e-8), 588.0]])
+    s = 1j * w
+    exact = 0.5 + sum(abs(p) ** 0.5 / (s - p) for p in poles) + 1.0 / s ** 2
+    for z, wn in pairs:
+        wd = wn * np.sqrt(1 - z * z)
+        # factored: (s + z wn)^2 + wd^2 cancels to eps / z at the resonance
+        exact = exact + wd / ((s + z * wn - 1j * wd) * (s + z * wn + 1j * wd))
+    got = norms.frequency_response(G, w)
+    assert got.shape == (w.size, 1, 1)
+    np.testing.assert_allclose(got[:, 0, 0], exact, rtol=1e-11)
+
+
+def test_frequency_response_matches_python_control_on_random_mimo_systems():
+    rng = np.random.default_rng(3)
+    for n, ny, nu in ((1, 1, 1), (5, 2, 3), (12, 3, 2)):
+        G = ct.rss(n, ny, nu, strictly_proper=False)
+        G = ct.ss(G.A, G.B, G.C, rng.standard_normal((ny, nu)))
+        w = np.logspace(-2, 3, 57)
+        ref = np.moveaxis(np.asarray(G(1j * w, squeeze=False)), -1, 0)
+        np.testing.assert_allclose(norms.frequency_response(G, w), ref, rtol=1e-8, atol=1e-12)
+
+
+def test_frequency_response_static_gain_transfer_function_and_bad_input():
+    static = ct.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[1.0, -2.0]])
+    np.testing.assert_array_equal(norms.frequency_response(static, [0.0, 5.0]),
+                                  [[[1.0, -2.0]], [[1.0, -2.0]]])
+    tf = ct.tf([1.0], [1.0, 1.0])
+    assert norms.frequency_response(tf, [1.0])[0, 0, 0] == pytest.approx(0.5 - 0.5j, rel=1e-14)
+    with pytest.raises(ValueError, match="omega must be a 1-D array"):
+        norms.frequency_response(tf, [[1.0]])
+    with pytest.raises(ValueError, match="omega must be a 1-D array"):
+        norms.frequency_response(tf, [np.nan])
+    with pytest.raises(ValueError, match="continuous-time"):
+        norms.frequency_response(ct.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], dt=0.1), [1.0])
