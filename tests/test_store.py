@@ -75,3 +75,21 @@ def test_store_from_environment_and_bad_arguments(tmp_path, monkeypatch):
         Synthesizer(store=3)
     with pytest.raises(TypeError, match="folder must be a path"):
         DesignStore(3)
+
+
+def test_a_stored_probe_is_read_by_another_synthesizer_and_changes_nothing(tmp_path):
+    """A sweep's workers share the probe through the store: a design whose probe was read
+    from the store (another process computed it) equals one that solved its own probe."""
+    store = DesignStore(tmp_path)
+    kw = dict(weights=(0.5, 0.5), probe_lyapunov_scale=1.0)
+    first = h2hinfsyn_lmi(SGC_MIXED, 1, 1, 1, lyapunov_scale=1.0,
+                          synthesizer=Synthesizer(store=store), **kw)
+    assert store.count("probe") == 1 and store.count() == 1
+    own = h2hinfsyn_lmi(SGC_MIXED, 1, 1, 1, lyapunov_scale=2.0,
+                        synthesizer=Synthesizer(store=None), **kw)
+    shared = h2hinfsyn_lmi(SGC_MIXED, 1, 1, 1, lyapunov_scale=2.0,
+                           synthesizer=Synthesizer(store=store), **kw)
+    assert store.count("probe") == 1 and store.count() == 2
+    same_design(own, shared)
+    assert shared.iterations < own.iterations          # the probe's iterations were saved
+    assert first.gamma1_bound is not None

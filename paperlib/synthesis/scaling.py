@@ -75,11 +75,17 @@ def _scaled_by_probe(owner, pl: _Plant, spec: _Spec, base: dict, opts: Synthesis
     tried first: at weights (0.95, 0.05) its balancing left the main solve creeping to the
     iteration limit and the retry returned a point 14 % worse than a known feasible one. The
     result is kept by ``owner`` per (plant, problem, solver options), so a repeated call on
-    the same synthesizer gives the same design as a fresh one. A sweep over the Lyapunov scale may share one probe on purpose
+    the same synthesizer gives the same design as a fresh one, and in ``owner.store`` if it
+    has one (:class:`~paperlib.synthesis.store.DesignStore`), so the other processes of a run
+    (sweep workers, notebooks) read it instead of solving it again. A sweep over the Lyapunov scale may share one probe on purpose
     (``probe_lyapunov_scale``). A failed probe leaves the plant as it is (the main solve then
     reports its own failure).
     """
     key = _probe_key(pl, spec, opts)
+    if key not in owner.probes and owner.store is not None:
+        stored = owner.store.load_probe(key)   # another process of the run computed it
+        if stored is not None:
+            owner.probes[key] = stored
     if key in owner.probes:
         return _with_probe_scaling(pl, *owner.probes[key]), 0, 0.0
     prob = owner.problem(_Structure(conditioning=False, **base))
@@ -117,5 +123,7 @@ def _scaled_by_probe(owner, pl: _Plant, spec: _Spec, base: dict, opts: Synthesis
         if T is None:
             zs = pl.zs
     owner.probes[key] = (zs, T)
+    if owner.store is not None:
+        owner.store.save_probe(key, (zs, T))
     return _with_probe_scaling(pl, zs, T), iters, t_solve
 

@@ -15,6 +15,8 @@ SHA-256 of everything the design depends on:
 Equal keys mean equal inputs to a deterministic computation, so a design read from the
 store is the design the call would compute (tested), except its ``wall_time`` and
 ``solve_time``, which are those of the run that computed it. Failed designs are not stored.
+The scaling probes (:mod:`paperlib.synthesis.scaling`) are stored too, under their own key,
+so the workers of a sweep and the notebooks of a run solve a shared probe once.
 
 The store is an object its caller owns (``Synthesizer(store=...)``), a folder on disk that
 several processes may share (files are written atomically). ``make reproduce`` and
@@ -131,8 +133,26 @@ class DesignStore:
                        int(ncon), spec, opts)).encode())
         return h.hexdigest()
 
-    def _path(self, key: str) -> Path:
-        return self.folder / f"{key}.pickle"
+    def _path(self, key: str, kind: str = "design") -> Path:
+        return self.folder / f"{key}.{kind}.pickle"
+
+    def _write(self, path: Path, obj: Any) -> None:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        tmp.write_bytes(pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL))
+        os.replace(tmp, path)   # atomic: a reader sees no file or the whole file
+
+    def _probe_path(self, probe_key: bytes) -> Path:
+        return self._path(hashlib.sha256(self._engine + probe_key).hexdigest(), "probe")
+
+    def load_probe(self, probe_key: bytes) -> tuple | None:
+        """The stored scaling probe (level factor, Lyapunov transform) of ``probe_key``."""
+        path = self._probe_path(probe_key)
+        return pickle.loads(path.read_bytes()) if path.exists() else None
+
+    def save_probe(self, probe_key: bytes, probe: tuple) -> None:
+        """Store a scaling probe (:func:`paperlib.synthesis.scaling._scaled_by_probe`)."""
+        self._write(self._probe_path(probe_key), probe)
 
     def load(self, key: str) -> Design | None:
         """The stored design of ``key``, or None if there is none."""
@@ -147,12 +167,10 @@ class DesignStore:
         """Store ``design`` under ``key`` (atomic: a reader sees the old file or the new)."""
         plain = dataclasses.replace(design, K=pack_statespace(design.K),
                                     closed_loop=pack_statespace(design.closed_loop))
-        self.folder.mkdir(parents=True, exist_ok=True)
-        path = self._path(key)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        tmp.write_bytes(pickle.dumps(plain, protocol=pickle.HIGHEST_PROTOCOL))
-        os.replace(tmp, path)
+        self._write(self._path(key), plain)
 
-    def count(self) -> int:
-        """Number of stored designs."""
-        return len(list(self.folder.glob("*.pickle"))) if self.folder.exists() else 0
+    def count(self, kind: str = "design") -> int:
+        """Number of stored designs (``kind="probe"``: of stored scaling probes)."""
+        if not self.folder.exists():
+            return 0
+        return len(list(self.folder.glob(f"*.{kind}.pickle")))
