@@ -58,7 +58,8 @@ if "matplotlib" not in sys.modules:
 import matplotlib  # noqa: E402  (must follow the MPLCONFIGDIR setting above)
 import numpy as np  # noqa: E402
 
-__all__ = ["STYLE", "DPI", "DATA_DIGITS", "FIGURE_DIGITS", "figure_digits", "paper_style",
+__all__ = ["STYLE", "DPI", "DATA_DIGITS", "FIGURE_DIGITS", "FIGURE_RESOLUTION", "figure_digits",
+           "figure_resolution", "paper_style",
            "round_significant", "rounded", "save_figure",
            "write_data"]
 
@@ -66,9 +67,16 @@ __all__ = ["STYLE", "DPI", "DATA_DIGITS", "FIGURE_DIGITS", "figure_digits", "pap
 #: unless :data:`FIGURE_DIGITS` names fewer for a figure.
 DATA_DIGITS: int = 6
 #: Figures whose data keep fewer digits, with the reason: 02_WT_cover's |E| is a relative
-#: difference of two nearly equal responses (about 1e-7 at low frequency), whose 5th and 6th
-#: digits moved under the second numerical environment of ``make test-env2``.
-FIGURE_DIGITS: dict[str, int] = {"02_WT_cover": 4}
+#: difference of two nearly equal responses, 1e-13 .. 1e-7 at low frequency with the known
+#: payload (round-off of about 1e-13 there) and large and sensitive next to the design
+#: model's zeros. Measured under the second numerical environment of ``make test-env2`` with
+#: :func:`paperlib.norms.frequency_response`: at 4 digits 0-11 % of a column's rows changed,
+#: all but one of them below 3e-8.
+FIGURE_DIGITS: dict[str, int] = {"02_WT_cover": 3}
+#: Absolute resolution (power of ten) of figures whose smallest values are round-off
+#: (:func:`round_significant`): 02_WT_cover's |E| below 5e-9 is stored as 0 (not drawn on
+#: the log axis; the weight it is compared with is >= 1.2e-3).
+FIGURE_RESOLUTION: dict[str, float] = {"02_WT_cover": 1e-8}
 
 
 def figure_digits(name: str) -> int:
@@ -77,9 +85,19 @@ def figure_digits(name: str) -> int:
     Examples
     --------
     >>> figure_digits("02_WT_cover"), figure_digits("01_bode")
-    (4, 6)
+    (3, 6)
     """
     return FIGURE_DIGITS.get(name, DATA_DIGITS)
+
+def figure_resolution(name: str) -> float | None:
+    """Absolute resolution of figure ``name``'s data (:data:`FIGURE_RESOLUTION` or None).
+
+    Examples
+    --------
+    >>> figure_resolution("02_WT_cover"), figure_resolution("01_bode")
+    (1e-08, None)
+    """
+    return FIGURE_RESOLUTION.get(name)
 
 #: Axes positions (figure fractions) that move by less than this count as a converged layout.
 LAYOUT_TOL: float = 1e-9
@@ -180,41 +198,74 @@ def _check_digits(digits: object) -> int:
     return int(digits)
 
 
-def round_significant(values, digits: int = DATA_DIGITS) -> np.ndarray:
+def _check_resolution(resolution: object) -> float | None:
+    if resolution is None:
+        return None
+    ok = (isinstance(resolution, (int, float, np.floating)) and not isinstance(resolution, bool)
+          and math.isfinite(resolution) and resolution > 0)
+    if ok:
+        exponent = math.log10(resolution)
+        ok = abs(exponent - round(exponent)) < 1e-12
+    if not ok:
+        raise ValueError(f"resolution = {resolution!r} is out of range: allowed None or a "
+                         "positive power of ten (1e-8, 0.01, ...)")
+    return 10.0 ** round(math.log10(resolution))
+
+
+def round_significant(values, digits: int = DATA_DIGITS,
+                      resolution: float | None = None) -> np.ndarray:
     """``values`` rounded to ``digits`` significant digits (float array; inf/nan kept).
+
+    With ``resolution`` (a power of ten), also to a multiple of it: values whose last
+    digits are round-off (a difference of two nearly equal responses) keep only the digits
+    above that absolute resolution, and values below half of it become 0.
+
+    Raises
+    ------
+    ValueError
+        ``digits`` not in [1, 17] or ``resolution`` not a positive power of ten.
 
     Examples
     --------
     >>> round_significant([0.123456789, 98765.4321, 0.0], 3).tolist()
     [0.123, 98800.0, 0.0]
+    >>> round_significant([3.14159e-7, 2.0e-10, 0.5], 4, resolution=1e-8).tolist()
+    [3.1e-07, 0.0, 0.5]
     """
     digits = _check_digits(digits)
+    res = _check_resolution(resolution)
     arr = np.asarray(values, dtype=float)
-    flat = [float(f"{v:.{digits - 1}e}") if math.isfinite(v) else v for v in arr.ravel().tolist()]
+    flat = []
+    for v in arr.ravel().tolist():
+        if math.isfinite(v):
+            if res is not None:
+                v = round(v / res) * res
+            v = float(f"{v:.{digits - 1}e}")
+        flat.append(v)
     return np.array(flat, dtype=float).reshape(arr.shape)
 
 
-def _round_value(value, digits: int):
+def _round_value(value, digits: int, res: float | None = None):
     if isinstance(value, Mapping):
-        return {k: _round_value(v, digits) for k, v in value.items()}
+        return {k: _round_value(v, digits, res) for k, v in value.items()}
     if isinstance(value, (str, bytes, bool)) or value is None:
         return value
     if isinstance(value, (int, np.integer)):
         return int(value)
     if isinstance(value, (float, np.floating)):
-        return float(round_significant(value, digits))
+        return float(round_significant(value, digits, res))
     try:
         arr = np.asarray(value)
     except (TypeError, ValueError):  # ragged
-        return [_round_value(v, digits) for v in value]
+        return [_round_value(v, digits, res) for v in value]
     if arr.dtype.kind in "iub":
         return arr
     if arr.dtype.kind == "f":
-        return round_significant(arr, digits)
-    return [_round_value(v, digits) for v in value]
+        return round_significant(arr, digits, res)
+    return [_round_value(v, digits, res) for v in value]
 
 
-def rounded(data: Mapping, digits: int = DATA_DIGITS) -> dict:
+def rounded(data: Mapping, digits: int = DATA_DIGITS, resolution: float | None = None) -> dict:
     """The table ``data`` with every float rounded to ``digits`` significant digits.
 
     Plot from the returned columns and pass the same mapping to :func:`save_figure`, so the
@@ -226,6 +277,9 @@ def rounded(data: Mapping, digits: int = DATA_DIGITS) -> dict:
         Columns (1-D arrays or lists), scalars or nested mappings.
     digits : int
         Significant digits, 1 to 17.
+    resolution : float or None
+        Absolute resolution (a power of ten, :func:`round_significant`); default none.
+        :func:`figure_resolution` names the figures that need one.
 
     Returns
     -------
@@ -237,7 +291,7 @@ def rounded(data: Mapping, digits: int = DATA_DIGITS) -> dict:
     TypeError
         If ``data`` is not a mapping.
     ValueError
-        If ``digits`` is out of range.
+        If ``digits`` or ``resolution`` is out of range.
 
     Examples
     --------
@@ -247,7 +301,8 @@ def rounded(data: Mapping, digits: int = DATA_DIGITS) -> dict:
     if not isinstance(data, Mapping):
         raise TypeError(f"data must be a mapping, got {type(data).__name__}")
     digits = _check_digits(digits)
-    return {str(k): _round_value(v, digits) for k, v in data.items()}
+    res = _check_resolution(resolution)
+    return {str(k): _round_value(v, digits, res) for k, v in data.items()}
 
 
 def _is_rounded(data: Mapping, digits: int) -> bool:

@@ -97,10 +97,12 @@ def bench_designs(runs: int) -> None:
               f"({', '.join(f'{w:.2f}' for w in walls)}); CPU {np.median(cpus):.1f} s")
 
     samples = [timed(lambda: alpha_sweep(*args, alphas, weights=(0.6, 0.4), processes=2,
+                                          progress=False,
                                           condition=False, **kw)) for _ in range(runs)]
     n_ok = len(successful(samples[-1][0]))
     row(f"alpha search, 100 points ({n_ok} verified), 2 workers", samples)
-    samples = [timed(lambda: pareto_sweep(*args, a1, processes=2, condition=False, **kw))
+    samples = [timed(lambda: pareto_sweep(*args, a1, processes=2, progress=False,
+                                          condition=False, **kw))
                for _ in range(runs)]
     row(f"Pareto sweep, 21 points ({len(successful(samples[-1][0]))} verified), 2 workers",
         samples)
@@ -110,8 +112,9 @@ def bench_designs(runs: int) -> None:
 
     sub = alphas[::5]
     par = timed(lambda: alpha_sweep(*args, sub, weights=(0.6, 0.4), processes=2,
+                                    progress=False,
                                     condition=False, **kw))
-    ser = timed(lambda: alpha_sweep(*args, sub, weights=(0.6, 0.4), processes=1,
+    ser = timed(lambda: alpha_sweep(*args, sub, weights=(0.6, 0.4), processes=1, progress=False,
                                     condition=False, **kw))
     ratio = [p.wall_time / p.solve_time for p in successful(ser[0]) if p.solve_time > 0]
     print(f"sweep of {sub.size} points: serial {ser[1]:.2f} s, 2 workers {par[1]:.2f} s, "

@@ -132,3 +132,22 @@ def test_roundoff_below_the_stored_digits_changes_no_byte(figdir):
         plt.close(fig)
         files.append({p.name: p.read_bytes() for p in figdir.iterdir()})
     assert files[0] == files[1]
+
+
+def test_absolute_resolution_drops_roundoff_and_is_idempotent(figdir):
+    """A relative error of two nearly equal responses: values that are round-off (below the
+    resolution) become 0, the rest keep the digits above it; rounding twice changes nothing
+    and save_figure accepts the result."""
+    e = np.array([2.3e-13, 3.0551e-8, 1.23456e-4, 4.89312, -7.7e-9])
+    got = figures.round_significant(e, 3, resolution=1e-8)
+    assert got.tolist() == [0.0, 3e-8, 1.23e-4, 4.89, -1e-8]
+    noisy = e * (1 + 1e-9 * np.array([1, -1, 1, -1, 1]))     # round-off far below 1e-8
+    assert figures.round_significant(noisy, 3, resolution=1e-8).tolist() == got.tolist()
+    data = figures.rounded({"w": [1.0, 2.0, 3.0, 4.0, 5.0], "e": e}, 3, resolution=1e-8)
+    again = figures.rounded(data, 3, resolution=1e-8)
+    assert data["e"].tolist() == again["e"].tolist()
+    figures.save_figure(make_figure(), "resolution", data=data, digits=3)
+    assert (figdir / "resolution.csv").read_text().splitlines()[1] == "1.0,0.0"
+    for bad in (0.0, -1e-8, 3e-8, float("nan"), True):
+        with pytest.raises(ValueError, match="resolution"):
+            figures.round_significant(e, 3, resolution=bad)
