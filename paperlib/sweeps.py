@@ -166,8 +166,9 @@ def _pack(P: Any) -> tuple:
 
 def _init_worker(packed: tuple, nmeas: int, ncon: int, nz2: int, kwargs: dict[str, Any],
                  design: Callable[..., Any]) -> None:
+    owner = _WORKER.pop("inherited", None)   # a forked worker's copy of the parent's
     _WORKER.update(P=unpack_statespace(packed), nmeas=nmeas, ncon=ncon, nz2=nz2, kwargs=kwargs,
-                   design=design, synthesizer=Synthesizer())
+                   design=design, synthesizer=Synthesizer() if owner is None else owner)
 
 
 def _worker_task(task: tuple[float, float, float, float]) -> SweepPoint:
@@ -217,15 +218,32 @@ def _run_tasks(P: Any, nmeas: int, ncon: int, nz2: int,
             method = START_METHOD if start_method is None else start_method
             ctx = multiprocessing.get_context(method)
             env = WORKER_ENV if method != "fork" else {}
-            with _environment(env):
-                pool = ctx.Pool(min(processes, len(tasks)), initializer=_init_worker,
-                                initargs=(_pack(P), nmeas, ncon, nz2, kwargs, design_function))
+            last = None
+            if method == "fork":
+                # compile before forking: the last point is designed here, and the forked
+                # workers inherit this synthesizer with its compiled problems and probes
+                # (otherwise each worker compiles and probes again)
+                owner = Synthesizer()
+                last = _evaluate(P, nmeas, ncon, nz2, *tasks[-1], kwargs, synthesizer=owner)
+                if bar is not None:
+                    bar.update(1)
+                _WORKER["inherited"] = owner
+            try:
+                with _environment(env):
+                    pool = ctx.Pool(min(processes, len(tasks)), initializer=_init_worker,
+                                    initargs=(_pack(P), nmeas, ncon, nz2, kwargs,
+                                              design_function))
+            finally:
+                _WORKER.pop("inherited", None)   # only the forked copies keep it
+            todo = tasks if last is None else tasks[:-1]
             with pool:
                 # imap keeps input order; chunksize 1 balances designs of unequal cost
-                for point in pool.imap(_worker_task, tasks, chunksize=1):
+                for point in pool.imap(_worker_task, todo, chunksize=1):
                     out.append(point)
                     if bar is not None:
                         bar.update(1)
+            if last is not None:
+                out.append(last)
     finally:
         if bar is not None:
             bar.close()

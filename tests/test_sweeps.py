@@ -139,3 +139,26 @@ def test_input_validation():
         sweeps.alpha_sweep(P, 1, 1, 1, [1.0], processes=0, progress=False)
     with pytest.raises(TypeError):
         sweeps.pareto_sweep(P, 1, 1, 1, [0.5], processes=1, lyapunov_scale=2.0)
+
+
+def _marking_design(P, nmeas, ncon, nz2, weights, lyapunov_scale, synthesizer=None, **kw):
+    """A 'design' whose status says whether its synthesizer had been used before."""
+    used = getattr(synthesizer, "used_before", False)
+    synthesizer.used_before = True
+
+    class D:
+        gamma1_bound = gamma2_bound = gamma1 = gamma2 = 0.5
+        status = "inherited" if used else "fresh"
+        wall_time, solve_time = 0.01, 0.005
+    return D()
+
+
+def test_forked_workers_inherit_the_compiled_synthesizer(monkeypatch):
+    """Compile before forking: the parent designs the last point, and every worker starts
+    from its synthesizer (compiled problems and probes) instead of a fresh one."""
+    monkeypatch.setattr(sweeps, "design_function", _marking_design)
+    pts = sweeps.alpha_sweep(None, 1, 1, 1, [0.5, 1.0, 2.0, 4.0, 8.0], processes=2,
+                             progress=False, start_method="fork")
+    assert [p.parameter for p in pts] == [0.5, 1.0, 2.0, 4.0, 8.0]
+    assert [p.status for p in pts] == ["inherited"] * 4 + ["fresh"]
+    assert "inherited" not in sweeps._WORKER           # nothing kept in the parent
