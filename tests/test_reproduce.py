@@ -112,8 +112,10 @@ def snapshot(layout):
 
 @pytest.fixture
 def restore_output_env(monkeypatch):
-    monkeypatch.delenv(paths.OUTPUT_ENV, raising=False)   # reproduce sets it; undo afterwards
-    monkeypatch.delenv(paths.STORE_ENV, raising=False)
+    # reproduce sets both in os.environ: record them (setenv), so that they are undone afterwards
+    for name in (paths.OUTPUT_ENV, paths.STORE_ENV):
+        monkeypatch.setenv(name, "unset")
+        monkeypatch.delenv(name)
 
 
 def test_successful_run_publishes_figures_record_notebooks_and_readme(tmp_path, restore_output_env):
