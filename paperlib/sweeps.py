@@ -219,10 +219,11 @@ def _run_tasks(P: Any, nmeas: int, ncon: int, nz2: int,
             ctx = multiprocessing.get_context(method)
             env = WORKER_ENV if method != "fork" else {}
             last = None
-            if method == "fork":
+            if method == "fork" and len(tasks) >= 2 * processes:
                 # compile before forking: the last point is designed here, and the forked
                 # workers inherit this synthesizer with its compiled problems and probes
-                # (otherwise each worker compiles and probes again)
+                # (otherwise each worker compiles and probes again); only for sweeps long
+                # enough that designing one point first costs little parallel time
                 owner = Synthesizer()
                 last = _evaluate(P, nmeas, ncon, nz2, *tasks[-1], kwargs, synthesizer=owner)
                 if bar is not None:
