@@ -76,6 +76,9 @@ _CHOICES: dict[str, tuple] = {
 
 #: Relative tolerance of the balanced-realization check in :func:`balanced_weight`.
 BALANCE_RTOL = 1e-10
+#: The same for a weight passed to :func:`generalized_plant` (``weights=``): a fitted
+#: high-order weight with a large gain range balances to ~1e-9 relative.
+OVERRIDE_BALANCE_RTOL = 1e-7
 
 
 # ----------------------------------------------------------------------------- ledger
@@ -359,13 +362,25 @@ def truth_beam(reading: Reading, n_modes: int = 8) -> ct.StateSpace:
     return beam_plant(reading.beam_params, n_modes, reading.char_eq)
 
 
-def _weights(reading: Reading, e_signal: str) -> dict[str, ct.StateSpace]:
-    return {
+def _weights(reading: Reading, e_signal: str,
+             overrides: dict[str, Any] | None = None) -> dict[str, ct.StateSpace]:
+    W = {
         "W_r": balanced_weight(wts.W_r(inputs="w_in_c", outputs="r")),
         "W_s": balanced_weight(wts.W_s(gain=reading.W_s_gain, inputs=e_signal, outputs="z_s")),
         "W_u": wts.W_u(gain=reading.W_u_gain, inputs="u", outputs="z_u"),
         "W_T": balanced_weight(wts.W_T(gain=reading.W_T_gain, inputs="p_tip", outputs="z_T")),
     }
+    for name, sys in (overrides or {}).items():
+        if name not in ("W_u", "W_T"):
+            raise ValueError(f"weights key {name!r} is not allowed: expected 'W_u' or 'W_T'")
+        wts.check_weight(sys, name)
+        Wo = ct.ss(sys)
+        if Wo.ninputs != 1 or Wo.noutputs != 1:
+            raise ValueError(f"weights[{name!r}] must be SISO")
+        Wo = ct.ss(Wo.A, Wo.B, Wo.C, Wo.D, inputs=W[name].input_labels,
+                   outputs=W[name].output_labels, name=name)
+        W[name] = balanced_weight(Wo, rtol=OVERRIDE_BALANCE_RTOL)
+    return W
 
 
 # ----------------------------------------------------------------------------- plant
@@ -470,7 +485,7 @@ class GeneralizedPlant:
 
 
 def _build(reading: Reading, beam: ct.StateSpace, reg_noise: float = 0.0,
-           shift: float = 0.0) -> GeneralizedPlant:
+           shift: float = 0.0, weights: dict[str, Any] | None = None) -> GeneralizedPlant:
     """Interconnect the blocks; ``reg_noise > 0`` adds noise inputs where a measurement has none."""
     c = reading.h2_input_scale
     measured = reading.z_s_error == "measured"
@@ -488,7 +503,7 @@ def _build(reading: Reading, beam: ct.StateSpace, reg_noise: float = 0.0,
         gain = reg_noise if name in added else c
         blocks.append(ct.ss([], [], [], [[gain]], inputs=name, outputs=f"{name}_c",
                             name=f"scale_{name}"))
-    W = _weights(reading, "e" if measured else "e_true")
+    W = _weights(reading, "e" if measured else "e_true", weights)
     if "w_in" in inputs:
         blocks.append(W["W_r"])
     blocks += [W["W_s"], W["W_u"], W["W_T"]]
@@ -524,16 +539,28 @@ def _build(reading: Reading, beam: ct.StateSpace, reg_noise: float = 0.0,
                             weights=W, shift=shift, added_noise=tuple(added))
 
 
-def generalized_plant(reading: Reading | None = None) -> GeneralizedPlant:
+def generalized_plant(reading: Reading | None = None,
+                      weights: dict[str, Any] | None = None) -> GeneralizedPlant:
     """The generalized plant of Figs. 2-3 / eq. (22)-(23) for ``reading`` (default Reading()).
 
     States: the beam's (named ``beam_y, beam_q1, ...``) then the weights' (``W_r_xb0``, ...).
     For the default reading: 6 beam + 3 W_r + 2 W_s + 2 W_T = 13 states.
+
+    ``weights`` optionally replaces ``W_u`` and/or ``W_T`` (keys "W_u", "W_T"; stable,
+    proper SISO systems, :func:`paperlib.weights.check_weight`) for design variants, e.g. a
+    ``W_T`` refitted to a payload range or a high-pass ``W_u`` (notebook 09).
+
+    Raises
+    ------
+    TypeError
+        If ``reading`` is not a Reading.
+    ValueError
+        If a ``weights`` key is not "W_u"/"W_T" or a weight is not stable, proper and SISO.
     """
     reading = Reading() if reading is None else reading
     if not isinstance(reading, Reading):
         raise TypeError(f"reading must be a Reading, got {type(reading).__name__}")
-    return _build(reading, design_beam(reading))
+    return _build(reading, design_beam(reading), weights=weights)
 
 
 def _shifted(sys: ct.StateSpace, shift: float, prefix: str | None = None) -> ct.StateSpace:
