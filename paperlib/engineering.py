@@ -32,7 +32,8 @@ from dataclasses import dataclass
 
 import control as ct
 import numpy as np
-from scipy.optimize import brentq, minimize
+import slycot
+from scipy.optimize import brentq, differential_evolution, minimize
 
 from paperlib.errors import VerificationError
 from paperlib.norms import hinf_norm, is_stable, spectral_abscissa
@@ -146,7 +147,15 @@ def hankel_singular_values(K) -> np.ndarray:
     if not is_stable(K):
         raise ValueError(f"K must be asymptotically stable for balanced truncation "
                          f"(spectral abscissa {spectral_abscissa(K):.3g} rad/s)")
-    return np.sort(np.asarray(ct.hsvd(K), dtype=float))[::-1]
+    if K.nstates == 0:
+        return np.zeros(0)
+    # SLICOT AB09AD's square-root method (Cholesky factors of the Gramians, an SVD): real and
+    # accurate down to round-off; control.hsvd takes eig(Wc Wo), whose tiny values can come
+    # out complex on some BLAS builds
+    A, B, C = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (K.A, K.B, K.C))
+    n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    hsv = slycot.ab09ad("C", "B", "N", n, m, p, A.copy(), B.copy(), C.copy(), nr=n, tol=0.0)[-1]
+    return np.sort(np.asarray(hsv, dtype=float))[::-1]
 
 
 def _closed_loop(P: ct.StateSpace, Kr: ct.StateSpace) -> ct.StateSpace:
@@ -316,12 +325,18 @@ def _response(L: ct.StateSpace, w) -> np.ndarray:
 
 def _roots_on_grid(f, w: np.ndarray) -> list[float]:
     vals = f(w)
-    out = []
+    out = [float(x) for x in w[vals == 0]]
     for i in np.flatnonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) < 0):
         lo, hi = math.log(w[i]), math.log(w[i + 1])
-        out.append(math.exp(brentq(lambda x: float(f(np.array([math.exp(x)]))[0]), lo, hi,
-                                   xtol=1e-14, rtol=1e-12)))
-    out += [float(x) for x in w[vals == 0]]
+
+        def g(x: float) -> float:
+            return float(f(np.array([math.exp(x)]))[0])
+
+        glo, ghi = g(lo), g(hi)     # exp(log(w)) may differ from w in the last bit
+        if glo * ghi > 0:
+            out.append(float(w[i] if abs(glo) <= abs(ghi) else w[i + 1]))
+            continue
+        out.append(math.exp(brentq(g, lo, hi, xtol=1e-14, rtol=1e-12)))
     return sorted(out)
 
 
@@ -611,41 +626,79 @@ def sampled_loop(plant, K, dt: float, delay_samples: int = 1, feedback_output: i
 # ----------------------------------------------------------------------------- weights
 @dataclass(frozen=True)
 class CoverWeight:
-    """A weight ``W(s) = gain ((s / omega_zero + 1) / (s / omega_pole + 1))^order``.
+    """A weight ``W(s) = gain prod_i (s/z_i + 1)/(s/p_i + 1) N(s)`` from :func:`fit_cover_weight`.
+
+    ``N(s) = (s^2 + 2 zeta_n w_n s + w_n^2) / (s^2 + 2 zeta_d w_n s + w_n^2)`` is the optional
+    notch (1 without one).
 
     Attributes
     ----------
     W : control.StateSpace
-        The weight (``order`` states, biproper).
-    gain, omega_zero, omega_pole : float
-        Low-frequency gain and corner frequencies [rad/s].
-    order : int
+        The weight (``order`` states, plus 2 with a notch; biproper).
+    gain : float
+        Low-frequency gain.
+    zeros, poles : tuple of float
+        Corner frequencies of the lead sections [rad/s].
+    notch : tuple of float or None
+        ``(w_n, zeta_n, zeta_d)`` of the notch.
     max_ratio : float
-        ``max(bound / |W|)`` on the fitting grid (``<= 1 / margin``).
+        ``max(bound / |W|)`` on the full grid (``<= 1 / margin``).
+    objective : float
+        Final value of the objective (``max |W| penalty``, or the mean ``log|W|``).
     """
 
     W: ct.StateSpace
     gain: float
-    omega_zero: float
-    omega_pole: float
-    order: int
+    zeros: tuple[float, ...]
+    poles: tuple[float, ...]
+    notch: tuple[float, float, float] | None
     max_ratio: float
+    objective: float
+
+    @property
+    def order(self) -> int:
+        """Number of lead sections."""
+        return len(self.zeros)
 
 
-def _lead_magnitude(w: np.ndarray, wz: float, wp: float, order: int) -> np.ndarray:
-    return (np.abs(1.0 + 1j * w / wz) / np.abs(1.0 + 1j * w / wp)) ** order
+def _sections_magnitude(w: np.ndarray, zeros, poles) -> np.ndarray:
+    mag = np.ones_like(w)
+    for z, p in zip(zeros, poles):
+        mag = mag * np.abs(1.0 + 1j * w / z) / np.abs(1.0 + 1j * w / p)
+    return mag
 
 
-def fit_cover_weight(omega, bound, order: int = 2, margin: float = 1.25,
-                     omega_pole_max: float | None = None, penalty=None) -> CoverWeight:
-    """Lowest lead weight of a given order that covers ``margin * bound`` on a grid.
+def _notch_magnitude(w: np.ndarray, wn: float, zn: float, zd: float) -> np.ndarray:
+    s = 1j * w
+    return np.abs((s * s + 2 * zn * wn * s + wn * wn) / (s * s + 2 * zd * wn * s + wn * wn))
 
-    For corner frequencies ``(omega_zero, omega_pole)`` the gain is the smallest with
-    ``|W(j w)| >= margin * bound(w)`` on every grid point; the corners minimise the mean
-    ``log|W|`` over the grid, or, with ``penalty``, ``max |W(j w)| penalty(w)`` (e.g.
-    ``penalty = |T|`` of a reference loop: the weight that keeps ``||W T||_inf`` of eq. (18)
-    smallest), by Nelder-Mead on their logarithms. Coverage holds on the grid only: between
-    grid points the bound is not checked.
+
+def _compress(w: np.ndarray, target: np.ndarray, penalty, bins: int):
+    """Per log-frequency bin: the point of largest target and the point of largest penalty."""
+    edges = np.linspace(math.log(w[0]), math.log(w[-1]), bins + 1)
+    k = np.clip(np.searchsorted(edges, np.log(w), side="right") - 1, 0, bins - 1)
+    keep = set()
+    for b in np.unique(k):
+        idx = np.flatnonzero(k == b)
+        keep.add(int(idx[np.argmax(target[idx])]))
+        if penalty is not None:
+            keep.add(int(idx[np.argmax(penalty[idx])]))
+    keep = np.array(sorted(keep))
+    return w[keep], target[keep], None if penalty is None else penalty[keep]
+
+
+def fit_cover_weight(omega, bound, order: int = 4, margin: float = 1.25, penalty=None,
+                     notch: tuple[float, float] | None = None,
+                     omega_max: float | None = None) -> CoverWeight:
+    """A low-order weight ``|W(j w)| >= margin * bound(w)`` on a grid, as small as possible.
+
+    For given corners the gain is the smallest that covers ``margin * bound`` at every grid
+    point. The corners (and the notch depth) minimise ``max |W(j w)| penalty(w)`` if
+    ``penalty`` is given (e.g. ``|T|`` of a loop: the weight that keeps ``||W T||_inf`` of
+    the small-gain test, eq. 18, smallest), else the mean of ``log|W|``. The minimax has a
+    local minimum per envelope peak, so a global search (differential evolution, fixed seed)
+    runs on the per-bin maxima of 600 log-frequency bins; the gain is then set on the full
+    grid. Coverage holds on the grid only: between grid points the bound is not checked.
 
     Parameters
     ----------
@@ -654,13 +707,18 @@ def fit_cover_weight(omega, bound, order: int = 2, margin: float = 1.25,
     bound : array_like
         Magnitudes to cover (e.g. a multiplicative model-error envelope), >= 0, same shape.
     order : int
-        Number of lead sections, 1..6.
+        Largest number of first-order lead sections ``(s/z + 1)/(s/p + 1)``, 1..8 (a section
+        whose fitted corners coincide is dropped).
     margin : float
         Factor >= 1 above the bound.
-    omega_pole_max : float, optional
-        Upper limit of ``omega_pole`` [rad/s] (default ``10 * omega[-1]``).
     penalty : array_like, optional
         Non-negative weights of the minimax objective, shape of ``omega``.
+    notch : (w_n, zeta_n), optional
+        Add ``N(s)`` with zeros of natural frequency ``w_n`` [rad/s] and damping ``zeta_n``
+        (e.g. a lightly damped mode of the nominal model, where a multiplicative error dips
+        to 1); its pole damping ``zeta_d`` in ``[zeta_n, 1]`` is fitted.
+    omega_max : float, optional
+        Upper limit of every corner [rad/s] (default the last grid frequency).
 
     Returns
     -------
@@ -669,7 +727,7 @@ def fit_cover_weight(omega, bound, order: int = 2, margin: float = 1.25,
     Raises
     ------
     ValueError
-        For a bad grid, a negative or non-finite bound, or parameters out of range.
+        For a bad grid, a negative or non-finite bound or penalty, or parameters out of range.
 
     Examples
     --------
@@ -685,45 +743,68 @@ def fit_cover_weight(omega, bound, order: int = 2, margin: float = 1.25,
         raise ValueError("omega must be a strictly increasing 1-D grid of frequencies > 0")
     if b.shape != w.shape or not np.all(np.isfinite(b)) or np.any(b < 0):
         raise ValueError("bound must be finite, >= 0 and have the shape of omega")
-    check_int("order", order, 1, 6)
+    check_int("order", order, 1, 8)
     check_real("margin", margin, 1.0, 1e6)
-    wp_max = 10.0 * w[-1] if omega_pole_max is None else omega_pole_max
-    check_positive("omega_pole_max", wp_max)
-    target = margin * b
+    w_top = w[-1] if omega_max is None else omega_max
+    check_real("omega_max", w_top, w[0], math.inf)
     if penalty is not None:
         penalty = np.asarray(penalty, dtype=float)
         if penalty.shape != w.shape or not np.all(np.isfinite(penalty)) or np.any(penalty < 0):
             raise ValueError("penalty must be finite, >= 0 and have the shape of omega")
+    if notch is not None:
+        if len(notch) != 2:
+            raise ValueError(f"notch = {notch!r} is out of range: allowed (w_n, zeta_n)")
+        check_positive("notch[0]", notch[0])
+        check_real("notch[1]", notch[1], 0.0, 1.0)
+    target = margin * b
+    # the search sees the data rounded to 6 digits (environment-independent), the final gain
+    # covers the unrounded bound
+    wc, tc, pc = _compress(w, target, penalty, 600)
+    tc = np.asarray([float(f"{v:.6g}") for v in tc]) * (1 + 1e-6)
+    if pc is not None:
+        pc = np.asarray([float(f"{v:.6g}") for v in pc])
+    n = order
 
-    def gain_for(x: np.ndarray) -> tuple[float, float, float]:
-        wz = math.exp(x[0])
-        wp = min(math.exp(x[1]), wp_max)
-        wp = max(wp, wz)
-        return float(np.max(target / _lead_magnitude(w, wz, wp, order))), wz, wp
+    def shape(x, grid):
+        z = np.exp(x[:n])
+        p = np.minimum(np.maximum(np.exp(x[n:2 * n]), z), w_top)
+        mag = _sections_magnitude(grid, z, p)
+        zd = None
+        if notch is not None:
+            zd = float(np.clip(math.exp(x[2 * n]), notch[1], 1.0))
+            mag = mag * _notch_magnitude(grid, notch[0], notch[1], zd)
+        return mag, z, p, zd
 
-    def cost(x: np.ndarray) -> float:
-        g, wz, wp = gain_for(x)
-        mag = g * _lead_magnitude(w, wz, wp, order)
-        if penalty is not None:
-            return float(np.log(np.max(mag * penalty)))
-        return float(np.mean(np.log(mag)))
+    def cost(x):
+        mag = shape(x, wc)[0]
+        g = np.max(tc / mag)
+        value = np.log(np.max(g * mag * pc)) if pc is not None else np.mean(np.log(g * mag))
+        # rounded to 10 digits so that last-bit differences of exp/log between numerical
+        # environments do not change the comparisons of the search (and hence its path)
+        return float(f"{value:.10g}")
 
-    # coarse log grid of the corners (the minimax cost has local minima), then Nelder-Mead
-    lz = np.linspace(math.log(w[0]), math.log(w[-1]), 41)
-    lp = np.linspace(math.log(w[0]), math.log(wp_max), 41)
-    starts = sorted((cost(np.array([a, c])), a, c) for a in lz for c in lp if c >= a)
-    x0 = np.array(starts[0][1:])
-    res = minimize(cost, x0, method="Nelder-Mead",
-                   options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 4000})
-    x = res.x if res.fun <= starts[0][0] else x0
-    g, wz, wp = gain_for(x)
-    section = ct.ss([[-wp]], [[wp]], [[1.0 - wp / wz]], [[wp / wz]])  # (s/wz + 1)/(s/wp + 1)
+    lo, hi = math.log(w[0]), math.log(w_top)
+    bounds = [(lo, hi)] * (2 * n)
+    if notch is not None:
+        bounds.append((math.log(max(notch[1], 1e-6)), 0.0))
+    res = differential_evolution(cost, bounds, seed=0, tol=1e-6, maxiter=300, popsize=15,
+                                 polish=False)
+    mag, z, p, zd = shape(res.x, w)
+    g = float(np.max(target / mag))
+    live = np.abs(np.log(p / z)) > 1e-9        # a section with z = p is 1: dropped
+    z, p = z[live], p[live]
     W = ct.ss([], [], [], [[g]])
-    for _ in range(order):
-        W = section * W
-    ratio = float(np.max(b / (g * _lead_magnitude(w, wz, wp, order))))
-    return CoverWeight(W=W, gain=g, omega_zero=wz, omega_pole=wp, order=order,
-                       max_ratio=ratio)
+    for zi, pi in zip(z, p):
+        W = ct.ss([[-pi]], [[pi]], [[1.0 - pi / zi]], [[pi / zi]]) * W   # (s/z + 1)/(s/p + 1)
+    if notch is not None:
+        wn, zn = notch
+        W = ct.ss(ct.tf([1.0, 2 * zn * wn, wn * wn], [1.0, 2 * zd * wn, wn * wn])) * W
+    objective = (float(np.max(g * mag * penalty)) if penalty is not None
+                 else float(np.mean(np.log(g * mag))))
+    return CoverWeight(W=W, gain=g, zeros=tuple(float(v) for v in z),
+                       poles=tuple(float(v) for v in p),
+                       notch=None if notch is None else (float(notch[0]), float(notch[1]), zd),
+                       max_ratio=float(np.max(b / (g * mag))), objective=objective)
 
 
 def row_gains(sys, omega) -> dict[str, np.ndarray]:

@@ -77,8 +77,8 @@ _CHOICES: dict[str, tuple] = {
 #: Relative tolerance of the balanced-realization check in :func:`balanced_weight`.
 BALANCE_RTOL = 1e-10
 #: The same for a weight passed to :func:`generalized_plant` (``weights=``): a fitted
-#: high-order weight with a large gain range balances to ~1e-9 relative.
-OVERRIDE_BALANCE_RTOL = 1e-7
+#: weight with corners over six decades balances to ~4e-6 relative (harmless in a weight).
+OVERRIDE_BALANCE_RTOL = 1e-5
 
 
 # ----------------------------------------------------------------------------- ledger

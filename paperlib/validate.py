@@ -138,6 +138,12 @@ NOTEBOOK_PARAMETERS: dict[str, dict[str, Check]] = {
                            "n_modes_truth": _int(1, 40), "masses": _reals(0.0, 5.0),
                            "t_final_long": _real(1e-3, 1e5), "n_time_long": _int(2, 10_000_000)},
     "07_reproduction": {"wide_search": _bool, "processes": _PROCESSES, "m_erratum": _PAYLOAD},
+    "09_engineering": {"lyapunov_scale": _real(1e-3, 1e3), "weights": _weights,
+                       "reduction_rtol": _real(1e-6, 0.5), "payloads": _reals(0.0, 0.5),
+                       "n_modes_truth": _int(2, 40), "n_envelope": _int(2, 1001),
+                       "cover_order": _int(1, 8), "cover_margin": _real(1.0, 10.0),
+                       "dt": _real(1e-5, 0.01), "delay_samples": _int(0, 100),
+                       "t_final": _real(0.1, 1e4), "wu_zero": _OMEGA, "wu_pole": _OMEGA},
 }
 
 
@@ -166,6 +172,7 @@ NOTEBOOK_RELATIONS: dict[str, tuple[Callable[[Mapping[str, Any]], None], ...]] =
     "04_pareto_sweep": (_on_alpha1_grid,),
     "05_alpha_search": (_order("alpha_min_index", "alpha_max_index"),),
     "06_time_simulation": (_order("t_final", "t_final_long"),),
+    "09_engineering": (_order("wu_zero", "wu_pole"), _order("dt", "t_final")),
 }
 
 #: Names IPython puts into a kernel's namespace (never parameters).

@@ -192,3 +192,34 @@ def test_row_gains():
     g = eng.row_gains(G, [0.0])
     assert g["a"] == pytest.approx([math.sqrt(2.0)])
     assert g["b"] == pytest.approx([2.0 * math.sqrt(2.0)])
+
+
+def test_fit_cover_weight_with_penalty_and_notch():
+    w = np.logspace(-1, 3, 300)
+    # an error that dips to 1 at a lightly damped nominal mode (10 rad/s), large above it
+    s = 1j * w
+    bound = 0.1 * np.abs(1 + s / 5.0) ** 2 * np.abs((s * s + 0.1 * s + 100) / (s * s + 4 * s + 100))
+    penalty = np.abs(1.0 / (1 + s / 2.0) ** 2)
+    cw = eng.fit_cover_weight(w, bound, order=2, margin=1.0, penalty=penalty, notch=(10.0, 0.005))
+    mag = np.abs(np.asarray(cw.W(1j * w)).ravel())
+    assert np.all(mag >= bound * (1 - 1e-9))
+    assert cw.objective == pytest.approx(np.max(mag * penalty), rel=1e-9)
+    assert cw.notch[0] == 10.0 and 0.005 <= cw.notch[2] <= 1.0
+    with pytest.raises(ValueError, match="penalty"):
+        eng.fit_cover_weight(w, bound, penalty=-penalty)
+
+
+def test_generalized_plant_weight_override():
+    from paperlib.plant import Reading, generalized_plant
+
+    W_u = ct.tf([0.001 / 50.0, 0.001], [1.0 / 5000.0, 1.0])
+    gp = generalized_plant(Reading(), weights={"W_u": W_u})
+    gp0 = generalized_plant(Reading())
+    assert gp.P.nstates == gp0.P.nstates + 1
+    w = np.array([1.0, 1e4])
+    z_u = np.asarray(gp.P["z_u", "u"](1j * w)).ravel()
+    assert np.allclose(np.abs(z_u), np.abs(np.asarray(W_u(1j * w)).ravel()), rtol=1e-6)
+    with pytest.raises(ValueError, match="W_s"):
+        generalized_plant(Reading(), weights={"W_s": W_u})
+    with pytest.raises(ValueError, match="not stable"):
+        generalized_plant(Reading(), weights={"W_T": ct.tf([1.0], [1.0, -1.0])})
