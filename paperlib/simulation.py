@@ -83,7 +83,7 @@ def closed_loop_tracking(K, beam: ct.StateSpace, reference_filter=None) -> ct.St
                            outputs=list(OUTPUTS), name="tracking", check_unused=False)
 
 
-def step_metrics(t, y, u, w_tip, setpoint: float = 1.0) -> dict:
+def step_metrics(t, y, u, w_tip, setpoint: float = 1.0, band: float = SETTLING_BAND) -> dict:
     """Step-response metrics of a tracking simulation.
 
     Parameters
@@ -98,6 +98,8 @@ def step_metrics(t, y, u, w_tip, setpoint: float = 1.0) -> dict:
         Elastic tip deflection w(L,t) [m].
     setpoint : float
         Commanded value (non-zero).
+    band : float
+        Settling band relative to the set point, in (0, 1) (default 2 %).
 
     Returns
     -------
@@ -105,7 +107,7 @@ def step_metrics(t, y, u, w_tip, setpoint: float = 1.0) -> dict:
         ``overshoot`` [%] ``= 100 max(0, max(y / setpoint) - 1)``; ``undershoot`` [%]
         ``= 100 max(0, -min(y / setpoint))`` (the initial wrong-way motion of a
         non-minimum-phase output); ``settling_time`` [s]: first time after which
-        ``|y - setpoint| <= 2 % |setpoint|`` for the rest of the horizon (``inf`` if the last
+        ``|y - setpoint| <= band |setpoint|`` for the rest of the horizon (``inf`` if the last
         sample is outside the band); ``peak_force`` [N] ``= max |u|``; ``residual_vibration``
         [m] ``= max |w_tip|`` over the last 20 % of the horizon; ``final_value`` = last y.
     """
@@ -116,8 +118,10 @@ def step_metrics(t, y, u, w_tip, setpoint: float = 1.0) -> dict:
         raise ValueError("t must be strictly increasing")
     if setpoint == 0 or not math.isfinite(setpoint):
         raise ValueError(f"setpoint must be finite and non-zero, got {setpoint!r}")
+    if not (isinstance(band, (int, float)) and 0.0 < band < 1.0):
+        raise ValueError(f"band = {band!r} is out of range: allowed a real in (0, 1)")
     yn = y / setpoint
-    outside = np.abs(yn - 1.0) > SETTLING_BAND
+    outside = np.abs(yn - 1.0) > band
     if outside[-1]:
         settling = math.inf
     elif not outside.any():

@@ -116,3 +116,14 @@ def test_robustness_table_stable_lead_controller():
         assert np.isfinite(r["overshoot"]) and np.isfinite(r["peak_force"])
     with pytest.raises(ValueError):
         robustness_table(K, Reading(), n_modes_truth=1)
+
+
+def test_step_metrics_band():
+    """Settling into a narrower band takes longer; exact for a first-order response."""
+    t = np.linspace(0.0, 10.0, 100001)
+    y = 1.0 - np.exp(-t)            # enters the band b at t = -ln(b)
+    for band in (0.02, 0.01):
+        m = step_metrics(t, y, np.zeros_like(t), np.zeros_like(t), band=band)
+        assert abs(m["settling_time"] - (-np.log(band))) < 2e-4
+    with pytest.raises(ValueError, match="band"):
+        step_metrics(t, y, np.zeros_like(t), np.zeros_like(t), band=0.0)
