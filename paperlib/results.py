@@ -54,6 +54,10 @@ SPREAD: dict[str, float] = {
     "scaled.gamma1": 4.4e-3,
     "scaled.gamma2": 4.4e-3,
     "scaled.index": 8.8e-3,
+    # not a recorded quantity: the largest pointwise relative change of notebook 03's loop
+    # curves (|W_s S|, |W_u K S|, |W_T T| of both designs) between the two environments,
+    # 9.1e-2 (|W_u K S| and |W_T T| of the H-inf design); its peaks are printed with it
+    "loops.peak": 9.1e-2,
 }
 #: Spread assumed for a quantity not in :data:`SPREAD` (three digits).
 DEFAULT_SPREAD = 1e-4
