@@ -1,0 +1,614 @@
+"""The true mixed H2/H-inf optimum by Youla-Kucera Q-parameterization (paper ref. [2]).
+
+The paper's mixed design (eq. 33) and its scaled variant (eq. 40-41) tie the H2 and H-inf
+Lyapunov matrices together, so their index is only an upper bound of the mixed optimum
+(Remark 1 calls the conservatism an open issue). Here the optimum itself is approached from
+above. Around a stabilizing observer-based central controller (Riccati state feedback F and
+Kalman gain L) every stabilizing controller is ``K = lft(J, Q)`` with Q stable, and the
+closed loop is affine in Q (Boyd & Barratt 1991; Hindi, Hassibi & Boyd 1998)::
+
+    T(Q) = T1 + T2 Q T3            (w -> z, T1 the central loop)
+
+For one control input and one measurement (the paper's plant) Q is scalar, so
+``T(Q)^T = T1^T + Q (T2 T3)^T``; with ``Q = theta_0 + sum_k theta_k phi_k`` on a fixed stable
+basis (orthonormal Takenaka-Malmquist functions with real poles, :func:`orthonormal_basis`)
+the basis filters act on the outputs of a fixed system and T(Q)^T has the fixed realization
+``(A, B, C(theta), D(theta))`` with C and D affine in theta. Then
+
+- the H-inf channel: the bounded-real lemma in ``(P_inf, mu, theta)`` is an LMI
+  (``||T_inf||_inf^2 <= mu``);
+- the H2 channel: with A and B fixed, its Gramian Wc is fixed and ``||T_2||_2^2 =
+  trace(C(theta) Wc C(theta)')`` exactly: the Gramian LMI ``[[Wc^-1, C'], [C, Z]] >= 0`` with
+  its own Lyapunov matrix, written as the second-order cone it reduces to;
+
+and ``alpha1 mu + alpha2 nu`` is minimised with no common Lyapunov matrix. Each finite basis
+gives a controller of order ``n + N`` (J and the N basis states), reduced to a minimal
+balanced realization and verified (:func:`paperlib.norms.verify`): its *achieved* index is an
+upper bound of the true optimum that falls as the basis grows. The single objectives are the
+weights (1, 0) and (0, 1).
+
+Numerics: the closed loop is time scaled (``s = w0 s'``, w0 the geometric mean of its pole
+magnitudes) and each channel's outputs are scaled so that the central loop's norm is 1, the
+fixed part is balanced and truncated at relative Hankel singular value
+:data:`TRUNCATION_RTOL` (only numerically non-minimal states), and the whole realization is
+balanced once more so that the BRL's Lyapunov matrix is O(1).
+"""
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass
+
+import control as ct
+import cvxpy as cp
+import numpy as np
+import scipy.linalg as sla
+
+from ..errors import InfeasibleError, NotStabilizableError, SolverError, VerificationError
+from ..norms import h2_norm, hinf_norm, is_stable, verify
+from ..validate import check_int, check_positive, check_real
+from .preprocess import _as_statespace, _balance_vector, _partition
+
+__all__ = ["CentralController", "YoulaBasis", "YoulaDesign", "central_controller",
+           "orthonormal_basis", "log_spaced_poles", "youla_h2hinf", "TRUNCATION_RTOL",
+           "INPUT_NOISE", "SOLVER_TOL"]
+
+#: Relative Hankel singular value below which a state of the fixed part (central loop and
+#: T2 T3) is truncated before the SDP: such states change no transfer function by more than
+#: 1e-10 relative (round-off of the stacked realization, which is not minimal).
+TRUNCATION_RTOL = 1e-10
+
+#: Default fictitious process noise on u for the Kalman filter, relative to the size of B1:
+#: the exogenous inputs of a plant such as the beam do not excite its rigid-body modes, and a
+#: filter designed for them alone leaves those poles at s = 0.
+INPUT_NOISE = 1e-3
+
+#: Clarabel tolerance (gap and feasibility) of the Youla SDP.
+SOLVER_TOL = 1e-9
+
+#: Relative slack of the verification of a Youla design against its SDP levels (the SDP is
+#: solved on a truncated realization and to :data:`SOLVER_TOL`).
+VERIFY_RTOL = 1e-4
+
+
+@dataclass(frozen=True)
+class YoulaBasis:
+    """Orthonormal basis of stable scalar functions ``phi_k`` (plus the constant).
+
+    ``phi(s) = (sI - A)^-1 B`` with ``A + A' = -B B'`` (the controllability Gramian is I, so
+    the phi_k are orthonormal in H2).
+
+    Attributes
+    ----------
+    poles : tuple of float
+        The real poles ``-p_k`` are given as ``p_k > 0`` [rad/s], one per function.
+    A, B : numpy.ndarray
+        N x N and N x 1 realization.
+    """
+
+    poles: tuple[float, ...]
+    A: np.ndarray
+    B: np.ndarray
+
+    @property
+    def size(self) -> int:
+        """N, the number of dynamic basis functions (theta has N + 1 entries)."""
+        return len(self.poles)
+
+
+def log_spaced_poles(n: int, low: float, high: float) -> tuple[float, ...]:
+    """``n`` poles log-spaced over ``[low, high]`` rad/s (cycled as a generalized basis).
+
+    Raises
+    ------
+    ValueError
+        ``n`` not in [0, 10000], ``low`` or ``high`` not finite > 0, or ``low > high``.
+
+    Examples
+    --------
+    >>> log_spaced_poles(3, 1e-2, 1e2)
+    (0.01, 1.0, 100.0)
+    """
+    check_int("n", n, 0, 10_000)
+    check_positive("low", low)
+    check_positive("high", high)
+    if low > high:
+        raise ValueError(f"low = {low!r} is out of range: allowed <= high = {high!r}")
+    if n == 0:
+        return ()
+    if n == 1:
+        return (float(np.sqrt(low * high)),)
+    return tuple(float(p) for p in np.geomspace(low, high, n))
+
+
+def orthonormal_basis(poles) -> YoulaBasis:
+    """Takenaka-Malmquist basis: ``phi_k = sqrt(2 p_k)/(s + p_k) prod_{j<k} (s - p_j)/(s + p_j)``.
+
+    Repeated poles give the Laguerre functions; distinct poles a generalized orthonormal
+    basis (GOBF) spanning ``1/(s + p_k)``. Realized as the cascade of all-pass sections
+    (lower triangular ``A``), input-normal.
+
+    Parameters
+    ----------
+    poles : sequence of float
+        ``p_k > 0`` [rad/s].
+
+    Raises
+    ------
+    ValueError
+        A pole not finite and > 0.
+
+    Examples
+    --------
+    >>> b = orthonormal_basis([1.0, 10.0])
+    >>> bool(np.allclose(b.A + b.A.T, -b.B @ b.B.T))
+    True
+    """
+    p = [float(x) for x in poles]
+    for i, x in enumerate(p):
+        check_positive(f"poles[{i}]", x)
+    n = len(p)
+    A, B = np.zeros((n, n)), np.zeros((n, 1))
+    for k in range(n):
+        A[k, k] = -p[k]
+        B[k, 0] = np.sqrt(2 * p[k])
+        for j in range(k):
+            A[k, j] = -2.0 * np.sqrt(p[k] * p[j])
+    return YoulaBasis(tuple(p), A, B)
+
+
+@dataclass(frozen=True)
+class CentralController:
+    """Observer-based central controller and its Youla parameterization.
+
+    ``J`` has inputs ``[y; v]`` and outputs ``[u; r]``: ``xh' = (A + B2 F + L C2) xh - L y +
+    B2 v``, ``u = F xh + v``, ``r = y - C2 xh``; ``K = lft(J, Q)`` (``v = Q r``) stabilizes
+    the plant for every stable Q, and ``Q = 0`` is the central controller.
+
+    Attributes
+    ----------
+    F, L : numpy.ndarray
+        State feedback (``A + B2 F`` stable) and observer gain (``A + L C2`` stable).
+    J : control.StateSpace
+    input_noise : float
+        Fictitious noise on u used for L (relative to ||B1||).
+    """
+
+    F: np.ndarray
+    L: np.ndarray
+    J: ct.StateSpace
+    input_noise: float
+
+
+def central_controller(P, nmeas: int, ncon: int, input_noise: float = INPUT_NOISE,
+                       control_weight: float = 1e-6) -> CentralController:
+    """Riccati state feedback and Kalman filter for the plant, with noise on u for the filter.
+
+    F minimises ``||C1 x + D12 u||^2 + control_weight^2 ||B1|| ... ||u||^2`` (LQR with
+    ``R = D12'D12 + (control_weight ||D12|| or 1)^2 I``), L is the Kalman gain for the process noise ``B1 w +
+    input_noise ||B1|| B2/||B2|| w_u`` and measurement noise ``D21 w`` (plus a regularisation
+    where ``D21 D21'`` is singular).
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        Generalized plant, inputs [w; u], outputs [z; y].
+    nmeas, ncon : int
+        Sizes of y (last outputs) and u (last inputs).
+    input_noise : float, default :data:`INPUT_NOISE`
+        Relative size of the fictitious input noise (>= 0).
+    control_weight : float, default 1e-6
+        Relative regularisation of R and of the measurement noise covariance (>= 0).
+
+    Returns
+    -------
+    CentralController
+
+    Raises
+    ------
+    ValueError
+        Bad ``nmeas``, ``ncon``, ``input_noise`` or ``control_weight``; D22 != 0.
+    NotStabilizableError
+        A Riccati equation has no stabilizing solution, or the loop is not stable.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> P = ct.ss([[1.0]], [[1.0, 1.0]], [[1.0], [0.0], [1.0]], [[0, 0], [0, 1], [1, 0]])
+    >>> c = central_controller(P, 1, 1)
+    >>> bool((1 + c.F[0, 0]) < 0 and (1 + c.L[0, 0]) < 0)
+    True
+    """
+    check_positive("input_noise", input_noise, allow_zero=True)
+    check_positive("control_weight", control_weight, allow_zero=True)
+    P = _as_statespace(P)
+    d = _partition(P, nmeas, ncon)
+    A, B1, B2, C1, C2 = d["A"], d["B1"], d["B2"], d["C1"], d["C2"]
+    D12, D21 = d["D12"], d["D21"]
+    n = A.shape[0]
+    F = _lqr(A, B2, C1, D12, control_weight)
+    nb = np.linalg.norm(B1) or 1.0
+    Bn = np.hstack([B1, input_noise * nb * B2 / (np.linalg.norm(B2) or 1.0)])
+    Dn = np.hstack([D21, np.zeros((C2.shape[0], B2.shape[1]))])
+    L = _lqr(A.T, C2.T, Bn.T, Dn.T, control_weight).T
+    for name, M in (("A + B2 F", A + B2 @ F), ("A + L C2", A + L @ C2)):
+        if not is_stable(ct.ss(M, np.zeros((n, 1)), np.zeros((1, n)), 0)):
+            raise NotStabilizableError(f"central controller: {name} is not stable")
+    Aj = A + B2 @ F + L @ C2
+    ny, nu = C2.shape[0], B2.shape[1]
+    J = ct.ss(Aj, np.hstack([-L, B2]), np.vstack([F, -C2]),
+              np.block([[np.zeros((nu, ny)), np.eye(nu)], [np.eye(ny), np.zeros((ny, nu))]]))
+    return CentralController(F, L, J, float(input_noise))
+
+
+def _lqr(A, B, C, D, rel) -> np.ndarray:
+    """Gain F (u = F x) of ``min ||C x + D u||^2 + r^2 ||u||^2`` by the stabilizing ARE."""
+    nd = np.linalg.norm(D)
+    r = (rel * (nd if nd > 0 else 1.0)) ** 2
+    R = D.T @ D + r * np.eye(B.shape[1])
+    if np.linalg.matrix_rank(R) < B.shape[1]:
+        R = R + (np.finfo(float).eps * max(np.linalg.norm(C) ** 2, 1.0)) * np.eye(B.shape[1])
+    try:
+        X = sla.solve_continuous_are(A, B, C.T @ C, R, s=C.T @ D)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise NotStabilizableError(f"central controller: Riccati equation failed ({exc})") \
+            from None
+    return -np.linalg.solve(R, B.T @ X + D.T @ C)
+
+
+@dataclass(frozen=True)
+class _Channel:
+    """Fixed realization of one channel's transposed closed loop, affine in theta.
+
+    ``T(theta)^T = C(theta) (sI - A)^-1 B + D(theta)`` with ``C(theta) = C0 + sum_k theta_k
+    Ck`` (k = 0..N, ``Ck`` stacked in ``Cs``), likewise D; in scaled coordinates (time
+    ``w0``, output scale ``scale``).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C0: np.ndarray
+    Cs: np.ndarray     # (N + 1, nw, nstates)
+    D0: np.ndarray
+    Ds: np.ndarray     # (N + 1, nw, nz)
+    scale: float
+    truncated: int
+
+
+def _loop_blocks(parts: dict, cc: CentralController):
+    """(A_G, B_w, B_v, C_z, C_r): the central loop with v (Q's output) and r (its input)."""
+    A, B1, B2, C1, C2 = parts["A"], parts["B1"], parts["B2"], parts["C1"], parts["C2"]
+    D12, D21 = parts["D12"], parts["D21"]
+    F, L = cc.F, cc.L
+    AG = np.block([[A, B2 @ F], [-L @ C2, A + B2 @ F + L @ C2]])
+    Bw = np.vstack([B1, -L @ D21])
+    Bv = np.vstack([B2, B2])
+    Cz = np.hstack([C1, D12 @ F])
+    Cr = np.hstack([C2, -C2])
+    return AG, Bw, Bv, Cz, Cr
+
+
+def _fixed_part(parts: dict, cc: CentralController, rows: slice) -> ct.StateSpace:
+    """``[T1, T2 T3]`` of the z rows (inputs [w_a; w_b], output z), balanced and truncated."""
+    AG, Bw, Bv, Cz, Cr = _loop_blocks(parts, cc)
+    Cz, D11, D12, D21 = Cz[rows], parts["D11"][rows], parts["D12"][rows], parts["D21"]
+    m = AG.shape[0]
+    Z = np.zeros((m, m))
+    # x1: T1 (w_a); x3: T3 (w_b -> r); x2: T2 (r -> z)
+    A = np.block([[AG, Z, Z], [Z, AG, Z], [Z, Bv @ Cr, AG]])
+    nw = Bw.shape[1]
+    B = np.block([[Bw, np.zeros((m, nw))], [np.zeros((m, nw)), Bw],
+                  [np.zeros((m, nw)), Bv @ D21]])
+    C = np.hstack([Cz, D12 @ Cr, Cz])
+    D = np.hstack([D11, D12 @ D21])
+    return ct.ss(A, B, C, D)
+
+
+def _truncate(S: ct.StateSpace) -> tuple[ct.StateSpace, int]:
+    """Balanced truncation at relative Hankel singular value :data:`TRUNCATION_RTOL`."""
+    hsv = ct.hsvd(S)
+    keep = int(np.sum(hsv > TRUNCATION_RTOL * hsv[0])) if hsv.size and hsv[0] > 0 else 0
+    if keep == 0:
+        return ct.ss(np.zeros((0, 0)), np.zeros((0, S.ninputs)), np.zeros((S.noutputs, 0)),
+                     S.D), S.nstates
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")   # slycot lowers the order to the minimal one itself
+        R = ct.balred(S, keep, method="truncate")
+    return R, S.nstates - R.nstates
+
+
+def _channel(parts: dict, cc: CentralController, rows: slice, basis: YoulaBasis,
+             w0: float, norm: str) -> _Channel:
+    """The transposed closed loop of the z rows, affine in theta, time and output scaled."""
+    S, dropped = _truncate(_fixed_part(parts, cc, rows))
+    nw = parts["B1"].shape[1]
+    As, Bs, Cst, Dst = S.A.T, S.C.T, S.B.T, S.D.T     # transpose: input zeta, output 2 nw
+    Ct1, Cm, Dt1, Dm = Cst[:nw], Cst[nw:], Dst[:nw], Dst[nw:]
+    N, r = basis.size, As.shape[0]
+    Iq = np.eye(nw)
+    KB = np.kron(Iq, basis.B)
+    A = np.block([[As, np.zeros((r, nw * N))], [KB @ Cm, np.kron(Iq, basis.A)]])
+    B = np.vstack([Bs, KB @ Dm])
+    ns = r + nw * N
+    C0 = np.hstack([Ct1, np.zeros((nw, nw * N))])
+    Cs = np.zeros((N + 1, nw, ns))
+    Cs[0, :, :r] = Cm
+    for k in range(N):
+        e = np.zeros((1, N))
+        e[0, k] = 1.0
+        Cs[k + 1, :, r:] = np.kron(Iq, e)
+    Ds = np.zeros((N + 1,) + Dt1.shape)
+    Ds[0] = Dm
+    # time scaling s = w0 s' (H-inf unchanged, H2^2 divided by w0) and output scaling
+    q = 1.0 / np.sqrt(w0)
+    A, B, C0, Cs = A / w0, B * q, C0 * q, Cs * q
+    t = _balance_vector(A, B, np.vstack([C0, *Cs]))
+    A, B, C0, Cs = A * t[None, :] / t[:, None], B / t[:, None], C0 * t[None, :], Cs * t
+    T1 = ct.ss(A, B, C0, Dt1)
+    level = hinf_norm(T1) if norm == "inf" else h2_norm(T1, strictly_proper=True)
+    scale = 1.0 / level if np.isfinite(level) and level > 0 else 1.0
+    return _Channel(A, B * scale, C0, Cs, Dt1 * scale, Ds * scale, scale, dropped)
+
+
+
+@dataclass(frozen=True)
+class YoulaDesign:
+    """A verified Youla design: controller, achieved norms, SDP levels, basis, timings.
+
+    Attributes
+    ----------
+    K : control.StateSpace
+        Controller ``u = K y`` (minimal balanced realization of ``lft(J, Q)``).
+    closed_loop : control.StateSpace
+        ``P.lft(K)``.
+    weights : tuple of float
+        (alpha1, alpha2) of the index ``alpha1 gamma1^2 + alpha2 gamma2^2``.
+    gamma1, gamma2 : float or None
+        Achieved H-inf norm of z_inf and H2 norm of z_2 (None for a channel not designed).
+    gamma1_bound, gamma2_bound : float or None
+        Levels of the Youla SDP (``sqrt(mu)``, ``sqrt(nu)``).
+    index, index_bound : float
+        Achieved index (an upper bound of the true optimum) and the SDP's.
+    theta : numpy.ndarray
+        Q's coefficients (constant first).
+    basis : YoulaBasis
+    controller_order : int
+        States of K after the minimal realization (at most n + N).
+    truncated_states : int
+        States of the fixed part dropped before the SDP (non-minimal ones).
+    status : str
+        Solver status.
+    iterations : int
+    solve_time, wall_time : float
+        Clarabel time and the whole call's time [s].
+    dual : float
+        Clarabel's dual objective of the SDP (index units): a bound for *this basis* only.
+    verification : str
+        :meth:`paperlib.norms.Verification.summary`.
+    """
+
+    K: ct.StateSpace
+    closed_loop: ct.StateSpace
+    weights: tuple[float, float]
+    gamma1: float | None
+    gamma2: float | None
+    gamma1_bound: float | None
+    gamma2_bound: float | None
+    index: float
+    index_bound: float
+    theta: np.ndarray
+    basis: YoulaBasis
+    controller_order: int
+    truncated_states: int
+    status: str
+    iterations: int
+    solve_time: float
+    wall_time: float
+    dual: float
+    verification: str
+
+
+def _hinf_constraint(ch: _Channel, theta, mu, margin: float):
+    """Bounded-real lemma of the transposed channel: ``||T||_inf^2 <= mu`` (squared form)."""
+    n, p, m = ch.A.shape[0], ch.C0.shape[0], ch.B.shape[1]
+    X = cp.Variable((n, n), symmetric=True)
+    C = ch.C0 + sum(theta[k] * ch.Cs[k] for k in range(ch.Cs.shape[0]))
+    D = ch.D0 + sum(theta[k] * ch.Ds[k] for k in range(ch.Ds.shape[0]))
+    M = cp.bmat([[ch.A.T @ X + X @ ch.A, X @ ch.B, C.T],
+                 [ch.B.T @ X, -np.eye(m), D.T],
+                 [C, D, -mu * np.eye(p)]])
+    M = 0.5 * (M + M.T)
+    return [M << -margin * np.eye(n + m + p)]
+
+
+def _h2_expression(ch: _Channel, theta, strictly_proper: bool):
+    """``(||T||_2^2, constraints)``: trace(C Wc C') with the fixed Gramian Wc = R R'."""
+    Wc = sla.solve_continuous_lyapunov(ch.A, -ch.B @ ch.B.T)
+    w, V = np.linalg.eigh(0.5 * (Wc + Wc.T))
+    R = V * np.sqrt(np.clip(w, 0.0, None))[None, :]
+    C = ch.C0 + sum(theta[k] * ch.Cs[k] for k in range(ch.Cs.shape[0]))
+    cons = []
+    if not strictly_proper:
+        D = ch.D0 + sum(theta[k] * ch.Ds[k] for k in range(ch.Ds.shape[0]))
+        cons.append(D == 0)
+    return cp.sum_squares(C @ R), cons
+
+
+def _check_weights(weights) -> tuple[float, float]:
+    ok = isinstance(weights, (tuple, list)) and len(weights) == 2
+    if ok:
+        try:
+            a1, a2 = float(weights[0]), float(weights[1])
+        except (TypeError, ValueError):
+            ok = False
+    if not ok or not (np.isfinite(a1) and np.isfinite(a2) and a1 >= 0 and a2 >= 0
+                      and a1 + a2 > 0):
+        raise ValueError(f"weights = {weights!r} is out of range: allowed (alpha1, alpha2) "
+                         "with alpha1, alpha2 >= 0 and alpha1 + alpha2 > 0")
+    return a1, a2
+
+
+def _time_scale(AG: np.ndarray, basis: YoulaBasis) -> float:
+    mags = np.abs(np.concatenate([np.linalg.eigvals(AG), -np.asarray(basis.poles)]))
+    mags = mags[mags > 1e-12 * mags.max()] if mags.size and mags.max() > 0 else mags
+    return float(np.sqrt(mags.min() * mags.max())) if mags.size else 1.0
+
+
+def youla_h2hinf(P, nmeas: int, ncon: int, nz2: int, basis: YoulaBasis,
+                 weights: tuple[float, float] = (0.6, 0.4), h2_strictly_proper: bool = False,
+                 input_noise: float = INPUT_NOISE,
+                 central: CentralController | None = None) -> YoulaDesign:
+    """Minimise ``alpha1 ||T_inf||_inf^2 + alpha2 ||T_2||_2^2`` over Q in the basis span.
+
+    Separate Lyapunov matrices for the two channels (the mixed problem of paper eq. 28-29
+    without the common-Lyapunov restriction of eq. 33). ``weights = (1, 0)`` is the H-inf
+    problem (eq. 26), ``(0, 1)`` the H2 problem (eq. 27).
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        Generalized plant, inputs [w; u], outputs [z_inf; z_2; y], one u and one y.
+    nmeas, ncon : int
+        1 and 1 (Q is scalar; other sizes raise).
+    nz2 : int
+        Rows of the H2 channel (last rows of z), 0..nz; the H-inf channel is the rest.
+    basis : YoulaBasis
+        Q = theta_0 + sum_k theta_k phi_k (:func:`orthonormal_basis`).
+    weights : (float, float)
+        (alpha1, alpha2) >= 0, not both 0.
+    h2_strictly_proper : bool
+        Bound the H2 norm of the strictly proper part of the H2 channel (the engine's
+        convention); otherwise its feedthrough must vanish.
+    input_noise : float
+        Fictitious input noise of the central controller's filter
+        (:func:`central_controller`).
+    central : CentralController, optional
+        A central controller to re-use (else computed).
+
+    Returns
+    -------
+    YoulaDesign
+        Verified.
+
+    Raises
+    ------
+    ValueError
+        A bad argument (named), nmeas or ncon not 1, or a designed channel that is empty.
+    NotStabilizableError
+        No stabilizing central controller.
+    InfeasibleError
+        The solver declared the SDP infeasible (e.g. an H2 feedthrough that Q cannot cancel).
+    SolverError
+        The solver failed or stopped inaccurately with a controller that does not verify.
+    VerificationError
+        The reconstructed controller fails :func:`paperlib.norms.verify`.
+
+    Examples
+    --------
+    >>> d = youla_h2hinf(P, 1, 1, 2, orthonormal_basis(log_spaced_poles(8, 1e-3, 1e3)))  # doctest: +SKIP
+    >>> d.index <= d.index_bound * (1 + 1e-4)                                         # doctest: +SKIP
+    True
+    """
+    t_start = time.perf_counter()
+    a1, a2 = _check_weights(weights)
+    if not isinstance(basis, YoulaBasis):
+        raise TypeError(f"basis must be a YoulaBasis, got {type(basis).__name__}")
+    if not isinstance(h2_strictly_proper, bool):
+        raise ValueError(f"h2_strictly_proper = {h2_strictly_proper!r} is out of range: "
+                         "allowed True or False")
+    P = _as_statespace(P)
+    check_int("nmeas", nmeas, 1, 1)
+    check_int("ncon", ncon, 1, 1)
+    nz = P.noutputs - nmeas
+    check_int("nz2", nz2, 0, nz)
+    nzi = nz - nz2
+    if a1 > 0 and nzi == 0:
+        raise ValueError("weights = ... alpha1 > 0 needs an H-inf channel: nz2 must be below "
+                         f"nz = {nz}")
+    if a2 > 0 and nz2 == 0:
+        raise ValueError("alpha2 > 0 needs an H2 channel: nz2 must be >= 1")
+    parts = _partition(P, nmeas, ncon)
+    cc = central_controller(P, nmeas, ncon, input_noise) if central is None else central
+    w0 = _time_scale(_loop_blocks(parts, cc)[0], basis)
+    theta = cp.Variable(basis.size + 1)
+    cons, obj, chans, dropped = [], 0, {}, 0
+    margin = 10 * SOLVER_TOL
+    if a1 > 0:
+        ch = _channel(parts, cc, slice(0, nzi), basis, w0, "inf")
+        mu = cp.Variable(nonneg=True)
+        cons += _hinf_constraint(ch, theta, mu, margin)
+        obj = obj + a1 * mu / ch.scale ** 2
+        chans["inf"], dropped = (ch, mu), dropped + ch.truncated
+    if a2 > 0:
+        ch = _channel(parts, cc, slice(nzi, nz), basis, w0, "2")
+        nu_expr, c2 = _h2_expression(ch, theta, h2_strictly_proper)
+        cons += c2
+        obj = obj + a2 * nu_expr * (w0 / ch.scale ** 2)
+        chans["2"], dropped = (ch, nu_expr), dropped + ch.truncated
+    prob = cp.Problem(cp.Minimize(obj), cons)
+    try:
+        prob.solve(solver=cp.CLARABEL, tol_gap_abs=SOLVER_TOL, tol_gap_rel=SOLVER_TOL,
+                   tol_feas=SOLVER_TOL, max_iter=300)
+    except cp.error.SolverError as exc:
+        raise SolverError(f"Youla SDP (basis {basis.size}): {exc}", status="solver_error") \
+            from None
+    status = prob.status
+    if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        raise InfeasibleError(f"Youla SDP (basis {basis.size}) infeasible", status=status)
+    if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or theta.value is None:
+        raise SolverError(f"Youla SDP (basis {basis.size}) not solved", status=status)
+    g1b = g2b = None
+    if "inf" in chans:
+        ch, mu = chans["inf"]
+        g1b = float(np.sqrt(max(mu.value, 0.0)) / ch.scale)
+    if "2" in chans:
+        ch, nu_expr = chans["2"]
+        g2b = float(np.sqrt(max(nu_expr.value, 0.0) * w0) / ch.scale)
+    th = np.asarray(theta.value, dtype=float).copy()
+    K = _controller(cc, basis, th)
+    v = verify(P, K, nz_inf=nzi if nzi else None, nz2=nz2 if nz2 else None,
+               gamma1_bound=g1b, gamma2_bound=g2b, rtol=VERIFY_RTOL,
+               h2_strictly_proper=h2_strictly_proper)
+    if not v.ok:
+        err = SolverError if status != cp.OPTIMAL else VerificationError
+        raise err(f"Youla design (basis {basis.size}) failed verification: "
+                  + "; ".join(v.failures), status=v.failures[0] if status == cp.OPTIMAL
+                  else status)
+    g1 = v.gamma1 if "inf" in chans else None
+    g2 = v.gamma2 if "2" in chans else None
+    index = a1 * (g1 or 0.0) ** 2 + a2 * (g2 or 0.0) ** 2
+    index_bound = a1 * (g1b or 0.0) ** 2 + a2 * (g2b or 0.0) ** 2
+    stats = prob.solver_stats
+    dual = _dual_objective(prob)
+    return YoulaDesign(K=K, closed_loop=v.closed_loop, weights=(a1, a2), gamma1=g1, gamma2=g2,
+                       gamma1_bound=g1b, gamma2_bound=g2b, index=float(index),
+                       index_bound=float(index_bound), theta=th, basis=basis,
+                       controller_order=K.nstates, truncated_states=dropped, status=status,
+                       iterations=int(stats.num_iters or 0),
+                       solve_time=float(stats.solve_time or 0.0),
+                       wall_time=time.perf_counter() - t_start, dual=dual,
+                       verification=v.summary())
+
+
+def _dual_objective(prob: cp.Problem) -> float:
+    """Clarabel's dual objective (its ``obj_val_dual``), NaN where cvxpy does not expose it."""
+    extra = getattr(prob.solver_stats, "extra_stats", None)
+    val = getattr(extra, "obj_val_dual", None) if extra is not None else None
+    return float(val) if val is not None else float("nan")
+
+
+def _controller(cc: CentralController, basis: YoulaBasis, theta: np.ndarray) -> ct.StateSpace:
+    """``lft(J, Q)`` reduced to a minimal, diagonally balanced realization."""
+    N = basis.size
+    if N:
+        Q = ct.ss(basis.A, basis.B, theta[1:].reshape(1, N), [[theta[0]]])
+    else:
+        Q = ct.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[theta[0]]])
+    K = cc.J.lft(Q)
+    K = ct.ss(K.A, K.B, K.C, K.D)
+    scale = float(np.linalg.norm(np.block([[K.A, K.B], [K.C, K.D]])))
+    Km = ct.minreal(K, tol=1e-12 * scale, verbose=False) if K.nstates else K
+    if Km.nstates:
+        t = _balance_vector(Km.A, Km.B, Km.C)
+        Km = ct.ss(Km.A * t[None, :] / t[:, None], Km.B / t[:, None], Km.C * t[None, :], Km.D)
+    return Km
