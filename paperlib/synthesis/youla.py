@@ -50,7 +50,8 @@ from ..validate import check_int, check_positive, check_real
 from .preprocess import _as_statespace, _balance_vector, _partition
 
 __all__ = ["CentralController", "YoulaBasis", "YoulaDesign", "central_controller",
-           "orthonormal_basis", "log_spaced_poles", "youla_h2hinf", "TRUNCATION_RTOL",
+           "orthonormal_basis", "log_spaced_poles", "youla_h2hinf", "mixed_lower_bound",
+           "YoulaLowerBound", "TRUNCATION_RTOL",
            "INPUT_NOISE", "SOLVER_TOL"]
 
 #: Relative Hankel singular value below which a state of the fixed part (central loop and
@@ -421,17 +422,33 @@ def _hinf_constraint(ch: _Channel, theta, mu, margin: float):
     return [M << -margin * np.eye(n + m + p)]
 
 
-def _h2_expression(ch: _Channel, theta, strictly_proper: bool):
-    """``(||T||_2^2, constraints)``: trace(C Wc C') with the fixed Gramian Wc = R R'."""
+def _feedthrough_free_theta0(ch: _Channel, size: int) -> float:
+    """The theta_0 (Q(inf)) that makes the H2 channel's feedthrough D0 + theta_0 D_0 vanish.
+
+    Raises
+    ------
+    InfeasibleError
+        No such theta_0: the H2 norm is infinite for every controller.
+    """
+    Dm, D0 = ch.Ds[0].reshape(-1), ch.D0.reshape(-1)
+    if not np.any(Dm):
+        t0 = 0.0
+    else:
+        t0 = float(-(Dm @ D0) / (Dm @ Dm))
+    if np.linalg.norm(D0 + t0 * Dm) > 1e-12 * max(np.linalg.norm(D0), np.linalg.norm(Dm), 1.0):
+        raise InfeasibleError("the H2 channel has a feedthrough that no controller cancels "
+                              "(pass h2_strictly_proper=True to bound its strictly proper part)",
+                              status="infeasible")
+    return t0
+
+
+def _h2_expression(ch: _Channel, theta):
+    """``||T||_2^2`` of the strictly proper part: trace(C Wc C'), fixed Gramian Wc = R R'."""
     Wc = sla.solve_continuous_lyapunov(ch.A, -ch.B @ ch.B.T)
     w, V = np.linalg.eigh(0.5 * (Wc + Wc.T))
     R = V * np.sqrt(np.clip(w, 0.0, None))[None, :]
     C = ch.C0 + sum(theta[k] * ch.Cs[k] for k in range(ch.Cs.shape[0]))
-    cons = []
-    if not strictly_proper:
-        D = ch.D0 + sum(theta[k] * ch.Ds[k] for k in range(ch.Ds.shape[0]))
-        cons.append(D == 0)
-    return cp.sum_squares(C @ R), cons
+    return cp.sum_squares(C @ R)
 
 
 def _check_weights(weights) -> tuple[float, float]:
@@ -541,8 +558,10 @@ def youla_h2hinf(P, nmeas: int, ncon: int, nz2: int, basis: YoulaBasis,
         chans["inf"], dropped = (ch, mu), dropped + ch.truncated
     if a2 > 0:
         ch = _channel(parts, cc, slice(nzi, nz), basis, w0, "2")
-        nu_expr, c2 = _h2_expression(ch, theta, h2_strictly_proper)
-        cons += c2
+        nu_expr = _h2_expression(ch, theta)
+        if not h2_strictly_proper:
+            theta0 = _feedthrough_free_theta0(ch, basis.size)
+            cons.append(theta[0] == theta0)
         obj = obj + a2 * nu_expr * (w0 / ch.scale ** 2)
         chans["2"], dropped = (ch, nu_expr), dropped + ch.truncated
     prob = cp.Problem(cp.Minimize(obj), cons)
@@ -565,6 +584,8 @@ def youla_h2hinf(P, nmeas: int, ncon: int, nz2: int, basis: YoulaBasis,
         ch, nu_expr = chans["2"]
         g2b = float(np.sqrt(max(nu_expr.value, 0.0) * w0) / ch.scale)
     th = np.asarray(theta.value, dtype=float).copy()
+    if "2" in chans and not h2_strictly_proper:
+        th[0] = theta0       # exactly: a 1e-10 residue would make the H2 norm infinite
     K = _controller(cc, basis, th)
     v = verify(P, K, nz_inf=nzi if nzi else None, nz2=nz2 if nz2 else None,
                gamma1_bound=g1b, gamma2_bound=g2b, rtol=VERIFY_RTOL,
@@ -612,3 +633,283 @@ def _controller(cc: CentralController, basis: YoulaBasis, theta: np.ndarray) -> 
         t = _balance_vector(Km.A, Km.B, Km.C)
         Km = ct.ss(Km.A * t[None, :] / t[:, None], Km.B / t[:, None], Km.C * t[None, :], Km.D)
     return Km
+
+
+# ---------------------------------------------------------------------------------------
+# lower bound: the frequency-domain Lagrange dual of the mixed problem
+# ---------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _FrequencyData:
+    """T1, T2 T3 of both channels on the grid ``s_j = j a cot(phi_j / 2)`` of the unit circle."""
+
+    omega: np.ndarray
+    jacobian: np.ndarray         # |s + a|^2 / (2 a): d omega / d phi
+    jacobian_factor: np.ndarray  # (s + a) / sqrt(2 a), outer, |.|^2 = jacobian
+    F1: np.ndarray               # (M, nzi, nw)  H-inf channel, Q = 0
+    G: np.ndarray                # (M, nzi, nw)  T2 T3 of the H-inf channel
+    S1: np.ndarray               # (M, nz2, nw)  H2 channel (strictly proper part at Q = 0)
+    H: np.ndarray                # (M, nz2, nw)
+    S1inf: np.ndarray            # (nz2, nw) its feedthrough
+    Hinf: np.ndarray             # (nz2, nw) D12 D21 of the H2 channel (times Q(inf))
+
+
+@dataclass(frozen=True)
+class YoulaLowerBound:
+    """A lower bound of ``min alpha1 gamma1^2 + alpha2 gamma2^2`` over all stabilizing K.
+
+    The frequency-domain Lagrange dual: for every density ``lambda >= 0`` with unit mass on
+    the unit circle and unit vectors ``v(omega)``, ``||T_inf||_inf^2 >= int lambda ||T_inf v||^2``,
+    so the index is at least the optimum of a weighted H2 problem in Q, whose infimum over
+    all stable Q is computed exactly (Wiener-Hopf: spectral factor of the weight by the
+    cepstrum, causal projection) on a uniform grid of the unit circle (bilinear map
+    ``s = a (1 + z)/(1 - z)``). lambda is improved by exponentiated-gradient ascent (the dual
+    function is concave in it); every iterate gives a valid bound, the largest is returned.
+
+    Attributes
+    ----------
+    value : float
+        The bound on the finest grid.
+    coarse_value : float
+        The same dual variables evaluated on a grid of half the points (the discretisation
+        check: ``grid_change`` is their relative difference).
+    grid_change : float
+    grid_points : int
+    center : float
+        ``a`` of the bilinear map [rad/s].
+    iterations : int
+    weights : tuple of float
+    wall_time : float
+    """
+
+    value: float
+    coarse_value: float
+    grid_change: float
+    grid_points: int
+    center: float
+    iterations: int
+    weights: tuple[float, float]
+    wall_time: float
+
+
+def _frequency_data(parts: dict, cc: CentralController, nzi: int, nz2: int, M: int,
+                    a: float) -> _FrequencyData:
+    AG, Bw, Bv, Cz, Cr = _loop_blocks(parts, cc)
+    D11, D12, D21 = parts["D11"], parts["D12"], parts["D21"]
+    nw, nz = Bw.shape[1], Cz.shape[0]
+    loop = ct.ss(AG, np.hstack([Bw, Bv]), np.vstack([Cz, Cr]),
+                 np.block([[D11, D12], [D21, np.zeros((1, 1))]]))
+    phi = 2 * np.pi * (np.arange(M // 2) + 0.5) / M
+    omega = a / np.tan(phi / 2)          # s = a (1 + z) / (1 - z), z = exp(j phi)
+    R = np.moveaxis(np.asarray(loop(1j * omega)), -1, 0)        # (M/2, nz + 1, nw + 1)
+    R = np.concatenate([R, np.conj(R[::-1])])                   # omega_{M-1-j} = -omega_j
+    omega = np.concatenate([omega, -omega[::-1]])
+    T1, T2, T3 = R[:, :nz, :nw], R[:, :nz, nw:], R[:, nz:, :nw]
+    GG = T2 @ T3
+    zi, z2 = slice(0, nzi), slice(nzi, nzi + nz2)
+    S1inf, Hinf = D11[z2], D12[z2] @ D21
+    return _FrequencyData(omega, (omega ** 2 + a ** 2) / (2 * a),
+                          (1j * omega + a) / np.sqrt(2 * a), T1[:, zi], GG[:, zi],
+                          T1[:, z2] - S1inf, GG[:, z2], S1inf, Hinf)
+
+
+def _causal_part(h: np.ndarray) -> np.ndarray:
+    """Projection on the nonnegative Fourier modes (grid values in, grid values out)."""
+    M = h.shape[0]
+    X = np.fft.fft(h) / M
+    X[M // 2:] = 0.0
+    return np.fft.ifft(X) * M
+
+
+def _outer_factor(w: np.ndarray) -> np.ndarray:
+    """Outer Omega with |Omega|^2 = w on the circle (cepstrum)."""
+    M = w.shape[0]
+    X = np.fft.fft(np.log(w)) / M
+    Y = np.zeros_like(X)
+    Y[0] = X[0] / 2
+    Y[1:M // 2] = X[1:M // 2]
+    return np.exp(np.fft.ifft(Y) * M)
+
+
+def _weighted_h2_min(fd: _FrequencyData, lam: np.ndarray, V: np.ndarray, a1: float,
+                     a2: float, d: float):
+    """min over stable Q of ``a1 sum_j lam_j ||F_j V_j||^2 + a2 ||S - S(inf)||_2^2`` with
+    Q(inf) replaced by the free number d. Returns (value, Q on the grid)."""
+    # Q = d + R: the H2 channel's strictly proper part is S1 + d (H - H(inf)) + R H, which
+    # decays for every d (written with Q itself, each term would diverge like omega^2)
+    M = lam.shape[0]
+    A = np.zeros(M)
+    B = np.zeros(M, dtype=complex)
+    C = np.zeros(M)
+    if a1 > 0:
+        fv = np.einsum("mij,mj->mi", fd.F1 + d * fd.G, V)
+        gv = np.einsum("mij,mj->mi", fd.G, V)
+        w = a1 * lam * M
+        A += w * np.sum(np.abs(gv) ** 2, axis=1)
+        B += w * np.sum(fv * np.conj(gv), axis=1)
+        C += w * np.sum(np.abs(fv) ** 2, axis=1)
+    if a2 > 0:
+        S0 = fd.S1 + d * (fd.H - fd.Hinf[None])
+        w = a2 * fd.jacobian
+        A += w * np.sum(np.abs(fd.H) ** 2, axis=(1, 2))
+        B += w * np.sum(S0 * np.conj(fd.H), axis=(1, 2))
+        C += w * np.sum(np.abs(S0) ** 2, axis=(1, 2))
+    # A = jacobian x (bounded weight): the jacobian's outer factor (s + a)/sqrt(2a) has a pole
+    # at z = 1 (omega = inf) and is known exactly; the cepstrum is taken of the rest only
+    Om = fd.jacobian_factor * _outer_factor(np.maximum(A / fd.jacobian, 1e-300))
+    h = B / np.conj(Om)
+    hp = _causal_part(h)
+    value = float(np.mean(C) - np.mean(np.abs(hp) ** 2))
+    return value, d - hp / Om
+
+
+def _dual_value(fd: _FrequencyData, lam, V, a1, a2, strictly_proper: bool):
+    """The dual function at (lam, V), minimised over Q (and over Q(inf) where it is free)."""
+    if a2 == 0 or not np.any(fd.Hinf):
+        d = 0.0
+    elif strictly_proper:
+        f = [_weighted_h2_min(fd, lam, V, a1, a2, x)[0] for x in (-1.0, 0.0, 1.0)]
+        curv = f[0] + f[2] - 2 * f[1]
+        d = -(f[2] - f[0]) / (2 * curv) if curv > 0 else 0.0
+    else:
+        # the H2 channel's feedthrough S1inf + Q(inf) Hinf must vanish
+        d = float(np.linalg.lstsq(fd.Hinf.reshape(-1, 1), -fd.S1inf.reshape(-1), rcond=None)[0][0])
+        if np.linalg.norm(fd.S1inf + d * fd.Hinf) > 1e-12 * max(np.linalg.norm(fd.S1inf), 1.0):
+            return float("inf"), None
+    return _weighted_h2_min(fd, lam, V, a1, a2, d)
+
+
+def _grid_center(AG: np.ndarray) -> float:
+    """Bilinear-map center a that resolves every loop pole best: max over a of
+    min_p 2 a |Re p| / (|Im p|^2 + a^2) (the pole's distance from the circle, in angle)."""
+    p = np.linalg.eigvals(AG)
+    cands = np.geomspace(max(np.abs(p).min(), 1e-8), max(np.abs(p).max(), 1e-8), 400)
+    score = [np.min(2 * c * np.abs(p.real) / (p.imag ** 2 + p.real ** 2 + c ** 2))
+             for c in cands]
+    return float(cands[int(np.argmax(score))])
+
+
+def _top_directions(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Largest singular value squared and right singular vector of each F_j."""
+    w, U = np.linalg.eigh(np.conj(np.swapaxes(F, 1, 2)) @ F)
+    return w[:, -1], U[:, :, -1]
+
+
+def mixed_lower_bound(P, nmeas: int, ncon: int, nz2: int,
+                      weights: tuple[float, float] = (0.6, 0.4),
+                      h2_strictly_proper: bool = False, design: YoulaDesign | None = None,
+                      grid_exponent: int = 16, iterations: int = 20, step: float = 4.0,
+                      center: float | None = None, input_noise: float = INPUT_NOISE,
+                      central: CentralController | None = None) -> YoulaLowerBound:
+    """Lower bound of the mixed index over *all* stabilizing controllers (Lagrange dual).
+
+    See :class:`YoulaLowerBound`. The dual variables start from ``design``'s loop (lambda
+    where its H-inf channel is near its peak, v its top singular directions) if given.
+
+    Parameters
+    ----------
+    P, nmeas, ncon, nz2, weights, h2_strictly_proper
+        As for :func:`youla_h2hinf`.
+    design : YoulaDesign, optional
+        Starting point of the dual variables.
+    grid_exponent : int, default 16
+        The grid of the unit circle has ``2**grid_exponent`` points (10..22).
+    iterations : int, default 20
+        Exponentiated-gradient steps on lambda (0..100000).
+    step : float, default 4.0
+        Step of the ascent (relative to the gradient's maximum), > 0.
+    center : float, optional
+        ``a`` of the bilinear map [rad/s]; default: the value that resolves the loop's
+        poles best (:func:`_grid_center`).
+    input_noise, central
+        As for :func:`youla_h2hinf`.
+
+    Returns
+    -------
+    YoulaLowerBound
+
+    Raises
+    ------
+    ValueError
+        A bad argument, named.
+    NotStabilizableError
+        No stabilizing central controller.
+
+    Examples
+    --------
+    >>> lb = mixed_lower_bound(P, 1, 1, 2, (0.6, 0.4))       # doctest: +SKIP
+    >>> lb.value <= youla_design.index                         # doctest: +SKIP
+    True
+    """
+    t_start = time.perf_counter()
+    a1, a2 = _check_weights(weights)
+    check_int("grid_exponent", grid_exponent, 10, 22)
+    check_int("iterations", iterations, 0, 100_000)
+    check_positive("step", step)
+    if center is not None:
+        check_positive("center", center)
+    if not isinstance(h2_strictly_proper, bool):
+        raise ValueError(f"h2_strictly_proper = {h2_strictly_proper!r} is out of range: "
+                         "allowed True or False")
+    P = _as_statespace(P)
+    check_int("nmeas", nmeas, 1, 1)
+    check_int("ncon", ncon, 1, 1)
+    nz = P.noutputs - nmeas
+    check_int("nz2", nz2, 0, nz)
+    nzi = nz - nz2
+    if (a1 > 0 and nzi == 0) or (a2 > 0 and nz2 == 0):
+        raise ValueError(f"nz2 = {nz2} leaves a weighted channel empty (weights {weights!r})")
+    parts = _partition(P, nmeas, ncon)
+    cc = central_controller(P, nmeas, ncon, input_noise) if central is None else central
+    a = _grid_center(_loop_blocks(parts, cc)[0]) if center is None else float(center)
+    M = 2 ** grid_exponent
+    fd = _frequency_data(parts, cc, nzi, nz2, M, a)
+    lam, V = _initial_dual(fd, design, cc, a1, M)
+    best, best_vars, it = -np.inf, (lam, V), 0
+    for it in range(iterations + 1):
+        val, Q = _dual_value(fd, lam, V, a1, a2, h2_strictly_proper)
+        if Q is None:
+            break
+        if val > best:
+            best, best_vars = val, (lam, V)
+        if a1 == 0 or it == iterations:
+            break
+        F = fd.F1 + Q[:, None, None] * fd.G
+        g = np.sum(np.abs(np.einsum("mij,mj->mi", F, V)) ** 2, axis=1)
+        lam = lam * np.exp(step * (g - g.max()) / g.max())
+        lam = np.maximum(lam / lam.sum(), 1e-300)
+        lam = lam / lam.sum()
+        V = _top_directions(F)[1]
+    coarse = _coarse_value(P, nmeas, ncon, nzi, nz2, parts, cc, a, M, best_vars, a1, a2,
+                           h2_strictly_proper)
+    return YoulaLowerBound(value=float(best), coarse_value=float(coarse),
+                           grid_change=float(abs(best - coarse) / abs(best)) if best else 0.0,
+                           grid_points=M, center=a, iterations=it, weights=(a1, a2),
+                           wall_time=time.perf_counter() - t_start)
+
+
+def _initial_dual(fd: _FrequencyData, design: YoulaDesign | None, cc: CentralController,
+                  a1: float, M: int):
+    if a1 == 0 or fd.F1.shape[1] == 0:
+        return np.full(M, 1.0 / M), np.zeros((M, fd.F1.shape[2]), dtype=complex)
+    if design is not None:
+        b = design.basis
+        s = 1j * fd.omega
+        phi = np.linalg.solve(s[:, None, None] * np.eye(b.size)[None] - b.A[None],
+                              np.broadcast_to(b.B.astype(complex), (M, b.size, 1)))[:, :, 0] \
+            if b.size else np.zeros((M, 0))
+        Q = design.theta[0] + phi @ design.theta[1:]
+    else:
+        Q = np.zeros(M)
+    sig2, V = _top_directions(fd.F1 + Q[:, None, None] * fd.G)
+    lam = np.exp(50.0 * (sig2 / sig2.max() - 1.0))
+    return lam / lam.sum(), V
+
+
+def _coarse_value(P, nmeas, ncon, nzi, nz2, parts, cc, a, M, dual_vars, a1, a2, sp) -> float:
+    """The dual function at the same dual variables on every second grid point."""
+    fd2 = _frequency_data(parts, cc, nzi, nz2, M // 2, a)
+    lam, V = dual_vars
+    # the coarse grid's points are the fine grid's j = 2i + 1/2 ... interpolate by pairs
+    lam2 = lam.reshape(-1, 2).sum(axis=1)
+    V2 = V.reshape(M // 2, 2, -1)[:, 0, :]
+    return _dual_value(fd2, lam2 / lam2.sum(), V2, a1, a2, sp)[0]
