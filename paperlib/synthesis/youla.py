@@ -67,6 +67,13 @@ INPUT_NOISE = 1e-3
 #: Clarabel tolerance (gap and feasibility) of the Youla SDP.
 SOLVER_TOL = 1e-9
 
+#: Cutting planes of the sampled H-inf constraint stop when the loop's exact norm is within
+#: this relative distance of the sampled level.
+CUT_RTOL = 1e-5
+
+#: Most cutting-plane rounds before a sampled design is given up (SolverError).
+MAX_CUTS = 30
+
 #: Relative slack of the verification of a Youla design against its SDP levels (the SDP is
 #: solved on a truncated realization and to :data:`SOLVER_TOL`).
 VERIFY_RTOL = 1e-4
@@ -442,11 +449,16 @@ def _feedthrough_free_theta0(ch: _Channel, size: int) -> float:
     return t0
 
 
-def _h2_expression(ch: _Channel, theta):
-    """``||T||_2^2`` of the strictly proper part: trace(C Wc C'), fixed Gramian Wc = R R'."""
+def _gramian_factor(ch: _Channel) -> np.ndarray:
+    """R with R R' = Wc, the controllability Gramian of the fixed (A, B)."""
     Wc = sla.solve_continuous_lyapunov(ch.A, -ch.B @ ch.B.T)
     w, V = np.linalg.eigh(0.5 * (Wc + Wc.T))
-    R = V * np.sqrt(np.clip(w, 0.0, None))[None, :]
+    return V * np.sqrt(np.clip(w, 0.0, None))[None, :]
+
+
+def _h2_expression(ch: _Channel, theta):
+    """``||T||_2^2`` of the strictly proper part: trace(C Wc C'), fixed Gramian Wc = R R'."""
+    R = _gramian_factor(ch)
     C = ch.C0 + sum(theta[k] * ch.Cs[k] for k in range(ch.Cs.shape[0]))
     return cp.sum_squares(C @ R)
 
@@ -474,7 +486,8 @@ def _time_scale(AG: np.ndarray, basis: YoulaBasis) -> float:
 def youla_h2hinf(P, nmeas: int, ncon: int, nz2: int, basis: YoulaBasis,
                  weights: tuple[float, float] = (0.6, 0.4), h2_strictly_proper: bool = False,
                  input_noise: float = INPUT_NOISE,
-                 central: CentralController | None = None) -> YoulaDesign:
+                 central: CentralController | None = None, hinf_method: str = "brl",
+                 samples_per_decade: int = 20) -> YoulaDesign:
     """Minimise ``alpha1 ||T_inf||_inf^2 + alpha2 ||T_2||_2^2`` over Q in the basis span.
 
     Separate Lyapunov matrices for the two channels (the mixed problem of paper eq. 28-29
@@ -533,6 +546,10 @@ def youla_h2hinf(P, nmeas: int, ncon: int, nz2: int, basis: YoulaBasis,
     if not isinstance(h2_strictly_proper, bool):
         raise ValueError(f"h2_strictly_proper = {h2_strictly_proper!r} is out of range: "
                          "allowed True or False")
+    if hinf_method not in ("brl", "sampled"):
+        raise ValueError(f"hinf_method = {hinf_method!r} is out of range: allowed 'brl' or "
+                         "'sampled'")
+    check_int("samples_per_decade", samples_per_decade, 2, 1000)
     P = _as_statespace(P)
     check_int("nmeas", nmeas, 1, 1)
     check_int("ncon", ncon, 1, 1)
@@ -550,10 +567,14 @@ def youla_h2hinf(P, nmeas: int, ncon: int, nz2: int, basis: YoulaBasis,
     theta = cp.Variable(basis.size + 1)
     cons, obj, chans, dropped = [], 0, {}, 0
     margin = 10 * SOLVER_TOL
+    sampled = None
     if a1 > 0:
         ch = _channel(parts, cc, slice(0, nzi), basis, w0, "inf")
         mu = cp.Variable(nonneg=True)
-        cons += _hinf_constraint(ch, theta, mu, margin)
+        if hinf_method == "brl":
+            cons += _hinf_constraint(ch, theta, mu, margin)
+        else:
+            sampled = _Sampling.build(parts, cc, slice(0, nzi), basis, samples_per_decade)
         obj = obj + a1 * mu / ch.scale ** 2
         chans["inf"], dropped = (ch, mu), dropped + ch.truncated
     if a2 > 0:
@@ -564,32 +585,59 @@ def youla_h2hinf(P, nmeas: int, ncon: int, nz2: int, basis: YoulaBasis,
             cons.append(theta[0] == theta0)
         obj = obj + a2 * nu_expr * (w0 / ch.scale ** 2)
         chans["2"], dropped = (ch, nu_expr), dropped + ch.truncated
-    prob = cp.Problem(cp.Minimize(obj), cons)
-    try:
-        prob.solve(solver=cp.CLARABEL, tol_gap_abs=SOLVER_TOL, tol_gap_rel=SOLVER_TOL,
-                   tol_feas=SOLVER_TOL, max_iter=300)
-    except cp.error.SolverError as exc:
-        raise SolverError(f"Youla SDP (basis {basis.size}): {exc}", status="solver_error") \
-            from None
-    status = prob.status
-    if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
-        raise InfeasibleError(f"Youla SDP (basis {basis.size}) infeasible", status=status)
-    if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or theta.value is None:
-        raise SolverError(f"Youla SDP (basis {basis.size}) not solved", status=status)
+    iterations = solve_time = 0.0
+    cuts = 0
+    dual = float("nan")
+    if sampled is None:
+        prob = cp.Problem(cp.Minimize(obj), cons)
+        status = _solve(prob, basis.size)
+        iterations, solve_time = prob.solver_stats.num_iters or 0, prob.solver_stats.solve_time
+        th = np.asarray(theta.value, dtype=float).copy()
+        mu_val = float(chans["inf"][1].value) if "inf" in chans else None
+        nu_val = float(chans["2"][1].value) if "2" in chans else None
+        dual = _dual_objective(prob)
+    else:
+        ch1 = chans["inf"][0]
+        h2 = None
+        if "2" in chans:
+            ch2 = chans["2"][0]
+            R = _gramian_factor(ch2)
+            c0 = (ch2.C0 @ R).reshape(-1)
+            Cmat = np.stack([(C @ R).reshape(-1) for C in ch2.Cs], axis=1)
+            h2 = (a2 * w0 / ch2.scale ** 2, c0, Cmat)
+        t0 = theta0 if ("2" in chans and not h2_strictly_proper) else None
+        while True:
+            res = _solve_direct(sampled, ch1.scale, a1 / ch1.scale ** 2, h2, t0, basis.size)
+            iterations += res.iterations
+            solve_time += res.solve_time
+            level = float(np.sqrt(res.mu))
+            exact = _channel_hinf(ch1, res.theta)
+            if exact <= level * (1 + CUT_RTOL):
+                break
+            cuts += 1
+            if not sampled.cut(res.theta, level / ch1.scale):
+                break          # no peak left to cut: the level is the loop's exact norm
+            if cuts > MAX_CUTS:
+                raise SolverError(f"Youla SDP (basis {basis.size}): sampled H-inf level "
+                                  f"{level / ch1.scale:.6g} below the loop's norm "
+                                  f"{exact / ch1.scale:.6g} after {cuts} cutting-plane "
+                                  "rounds", status="cutting planes did not converge")
+        th, status, dual = res.theta.copy(), res.status, res.dual
+        mu_val = max(res.mu, exact ** 2)        # the level of the parameterized loop itself
+        nu_val = float(np.sum((h2[1] + h2[2] @ th) ** 2)) if h2 is not None else None
     g1b = g2b = None
     if "inf" in chans:
-        ch, mu = chans["inf"]
-        g1b = float(np.sqrt(max(mu.value, 0.0)) / ch.scale)
+        g1b = float(np.sqrt(max(mu_val, 0.0)) / chans["inf"][0].scale)
     if "2" in chans:
-        ch, nu_expr = chans["2"]
-        g2b = float(np.sqrt(max(nu_expr.value, 0.0) * w0) / ch.scale)
-    th = np.asarray(theta.value, dtype=float).copy()
+        g2b = float(np.sqrt(max(nu_val, 0.0) * w0) / chans["2"][0].scale)
     if "2" in chans and not h2_strictly_proper:
         th[0] = theta0       # exactly: a 1e-10 residue would make the H2 norm infinite
-    K = _controller(cc, basis, th)
-    v = verify(P, K, nz_inf=nzi if nzi else None, nz2=nz2 if nz2 else None,
-               gamma1_bound=g1b, gamma2_bound=g2b, rtol=VERIFY_RTOL,
-               h2_strictly_proper=h2_strictly_proper)
+    for K in _controllers(cc, basis, th):
+        v = verify(P, K, nz_inf=nzi if nzi else None, nz2=nz2 if nz2 else None,
+                   gamma1_bound=g1b, gamma2_bound=g2b, rtol=VERIFY_RTOL,
+                   h2_strictly_proper=h2_strictly_proper)
+        if v.ok:
+            break
     if not v.ok:
         err = SolverError if status != cp.OPTIMAL else VerificationError
         raise err(f"Youla design (basis {basis.size}) failed verification: "
@@ -599,16 +647,35 @@ def youla_h2hinf(P, nmeas: int, ncon: int, nz2: int, basis: YoulaBasis,
     g2 = v.gamma2 if "2" in chans else None
     index = a1 * (g1 or 0.0) ** 2 + a2 * (g2 or 0.0) ** 2
     index_bound = a1 * (g1b or 0.0) ** 2 + a2 * (g2b or 0.0) ** 2
-    stats = prob.solver_stats
-    dual = _dual_objective(prob)
     return YoulaDesign(K=K, closed_loop=v.closed_loop, weights=(a1, a2), gamma1=g1, gamma2=g2,
                        gamma1_bound=g1b, gamma2_bound=g2b, index=float(index),
                        index_bound=float(index_bound), theta=th, basis=basis,
                        controller_order=K.nstates, truncated_states=dropped, status=status,
-                       iterations=int(stats.num_iters or 0),
-                       solve_time=float(stats.solve_time or 0.0),
+                       iterations=int(iterations), solve_time=float(solve_time),
                        wall_time=time.perf_counter() - t_start, dual=dual,
                        verification=v.summary())
+
+
+def _solve(prob: cp.Problem, size: int) -> str:
+    """Clarabel at :data:`SOLVER_TOL`; typed errors for failures."""
+    try:
+        prob.solve(solver=cp.CLARABEL, tol_gap_abs=SOLVER_TOL, tol_gap_rel=SOLVER_TOL,
+                   tol_feas=SOLVER_TOL, max_iter=300)
+    except cp.error.SolverError as exc:
+        raise SolverError(f"Youla SDP (basis {size}): {exc}", status="solver_error") from None
+    status = prob.status
+    if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        raise InfeasibleError(f"Youla SDP (basis {size}) infeasible", status=status)
+    if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+        raise SolverError(f"Youla SDP (basis {size}) not solved", status=status)
+    return status
+
+
+def _channel_hinf(ch: _Channel, theta: np.ndarray) -> float:
+    """H-inf norm of the parameterized channel (scaled units) at theta."""
+    C = ch.C0 + np.tensordot(theta, ch.Cs, axes=1)
+    D = ch.D0 + np.tensordot(theta, ch.Ds, axes=1)
+    return hinf_norm(ct.ss(ch.A, ch.B, C, D))
 
 
 def _dual_objective(prob: cp.Problem) -> float:
@@ -618,8 +685,10 @@ def _dual_objective(prob: cp.Problem) -> float:
     return float(val) if val is not None else float("nan")
 
 
-def _controller(cc: CentralController, basis: YoulaBasis, theta: np.ndarray) -> ct.StateSpace:
-    """``lft(J, Q)`` reduced to a minimal, diagonally balanced realization."""
+def _controllers(cc: CentralController, basis: YoulaBasis, theta: np.ndarray):
+    """``lft(J, Q)``: first its minimal, diagonally balanced realization, then (if that one
+    fails verification: minreal's tolerance removed a state that mattered, seen with basis
+    poles at 1e-5 rad/s) the full one of order n + N, diagonally balanced."""
     N = basis.size
     if N:
         Q = ct.ss(basis.A, basis.B, theta[1:].reshape(1, N), [[theta[0]]])
@@ -629,10 +698,11 @@ def _controller(cc: CentralController, basis: YoulaBasis, theta: np.ndarray) -> 
     K = ct.ss(K.A, K.B, K.C, K.D)
     scale = float(np.linalg.norm(np.block([[K.A, K.B], [K.C, K.D]])))
     Km = ct.minreal(K, tol=1e-12 * scale, verbose=False) if K.nstates else K
-    if Km.nstates:
-        t = _balance_vector(Km.A, Km.B, Km.C)
-        Km = ct.ss(Km.A * t[None, :] / t[:, None], Km.B / t[:, None], Km.C * t[None, :], Km.D)
-    return Km
+    for R in (Km, K) if Km.nstates < K.nstates else (K,):
+        if R.nstates:
+            t = _balance_vector(R.A, R.B, R.C)
+            R = ct.ss(R.A * t[None, :] / t[:, None], R.B / t[:, None], R.C * t[None, :], R.D)
+        yield R
 
 
 # ---------------------------------------------------------------------------------------
@@ -913,3 +983,217 @@ def _coarse_value(P, nmeas, ncon, nzi, nz2, parts, cc, a, M, dual_vars, a1, a2, 
     lam2 = lam.reshape(-1, 2).sum(axis=1)
     V2 = V.reshape(M // 2, 2, -1)[:, 0, :]
     return _dual_value(fd2, lam2 / lam2.sum(), V2, a1, a2, sp)[0]
+
+
+# ---------------------------------------------------------------------------------------
+# frequency-sampled H-inf constraint with cutting planes
+# ---------------------------------------------------------------------------------------
+def basis_response(basis: YoulaBasis, omega: np.ndarray) -> np.ndarray:
+    """``phi_k(j omega)`` for every frequency (rows) and basis function (columns), in closed
+    form (the product of all-pass sections of :func:`orthonormal_basis`).
+
+    Examples
+    --------
+    >>> b = orthonormal_basis([2.0])
+    >>> complex(basis_response(b, np.array([0.0]))[0, 0]) == (2.0 / 2.0) ** 0.5 + 0j
+    True
+    """
+    s = 1j * np.asarray(omega, dtype=float)[:, None]
+    p = np.asarray(basis.poles, dtype=float)[None, :]
+    if p.size == 0:
+        return np.zeros((s.shape[0], 0), dtype=complex)
+    allpass = (s - p) / (s + p)
+    prior = np.concatenate([np.ones((s.shape[0], 1)), np.cumprod(allpass, axis=1)[:, :-1]],
+                           axis=1)
+    return np.sqrt(2 * p) / (s + p) * prior
+
+
+def _loop_response(parts: dict, cc: CentralController, rows: slice, omega: np.ndarray):
+    """(T1, T2 T3) of the z rows at j omega, shapes (len, nz_rows, nw)."""
+    AG, Bw, Bv, Cz, Cr = _loop_blocks(parts, cc)
+    D11, D12, D21 = parts["D11"], parts["D12"], parts["D21"]
+    nw, nz = Bw.shape[1], Cz.shape[0]
+    loop = ct.ss(AG, np.hstack([Bw, Bv]), np.vstack([Cz, Cr]),
+                 np.block([[D11, D12], [D21, np.zeros((1, 1))]]))
+    R = np.moveaxis(np.asarray(loop(1j * np.asarray(omega, dtype=float))).reshape(
+        nz + 1, nw + 1, -1), -1, 0)
+    T1, T2, T3 = R[:, :nz, :nw], R[:, :nz, nw:], R[:, nz:, :nw]
+    return T1[:, rows], (T2 @ T3)[:, rows]
+
+
+def _peak_frequencies(parts, cc, rows, basis, theta, omega_dense, F1d, Gd, level,
+                      count: int = 6) -> list[float]:
+    """Frequencies of the local maxima of sigma_max(T(j omega)) above ``level`` (refined)."""
+    Phi = basis_response(basis, omega_dense)
+    Q = theta[0] + Phi @ theta[1:]
+    sig = np.linalg.norm(F1d + Q[:, None, None] * Gd, ord=2, axis=(1, 2))
+    idx = [i for i in range(1, len(sig) - 1) if sig[i] >= sig[i - 1] and sig[i] >= sig[i + 1]]
+    idx = sorted(idx, key=lambda i: -sig[i])[:count]
+    out = []
+    for i in idx:
+        lo, hi = np.log(omega_dense[i - 1]), np.log(omega_dense[i + 1])
+        from scipy.optimize import minimize_scalar
+
+        def neg(lw):
+            w = np.array([np.exp(lw)])
+            f1, g = _loop_response(parts, cc, rows, w)
+            q = theta[0] + basis_response(basis, w) @ theta[1:]
+            return -np.linalg.norm(f1[0] + q[0] * g[0], 2)
+        r = minimize_scalar(neg, bounds=(lo, hi), method="bounded",
+                            options={"xatol": 1e-10})
+        if -r.fun > level:
+            out.append(float(np.exp(r.x)))
+    return out
+
+
+@dataclass
+class _Sampling:
+    """Frequencies of the sampled H-inf constraint and the loop's response there."""
+
+    parts: dict
+    cc: CentralController
+    rows: slice
+    basis: YoulaBasis
+    omega: np.ndarray
+    F1: np.ndarray
+    G: np.ndarray
+    dense: np.ndarray
+    F1d: np.ndarray
+    Gd: np.ndarray
+
+    @classmethod
+    def build(cls, parts, cc, rows, basis, per_decade: int) -> "_Sampling":
+        AG = _loop_blocks(parts, cc)[0]
+        mags = np.abs(np.concatenate([np.linalg.eigvals(AG), np.asarray(basis.poles)]))
+        mags = mags[mags > 0]
+        lo, hi = mags.min() / 100, mags.max() * 100
+        decades = np.log10(hi / lo)
+        omega = np.geomspace(lo, hi, int(per_decade * decades) + 1)
+        dense = np.geomspace(lo, hi, int(40 * per_decade * decades) + 1)
+        F1, G = _loop_response(parts, cc, rows, omega)
+        F1d, Gd = _loop_response(parts, cc, rows, dense)
+        return cls(parts, cc, rows, basis, omega, F1, G, dense, F1d, Gd)
+
+    def cut(self, theta, level: float) -> list[float]:
+        """Add the loop's peaks above ``level`` (user units); return them."""
+        new = _peak_frequencies(self.parts, self.cc, self.rows, self.basis,
+                                np.asarray(theta, dtype=float), self.dense, self.F1d,
+                                self.Gd, level)
+        if new:
+            w = np.array(new)
+            f1, g = _loop_response(self.parts, self.cc, self.rows, w)
+            self.omega = np.concatenate([self.omega, w])
+            self.F1, self.G = np.concatenate([self.F1, f1]), np.concatenate([self.G, g])
+        return new
+
+
+def _svec(M: np.ndarray) -> np.ndarray:
+    """Clarabel's scaled triangle vector of symmetric matrices (last two axes): the upper
+    triangle column by column, off-diagonal entries times sqrt(2)."""
+    n = M.shape[-1]
+    iu, ju = [], []
+    for j in range(n):
+        for i in range(j + 1):
+            iu.append(i)
+            ju.append(j)
+    iu, ju = np.array(iu), np.array(ju)
+    w = np.where(iu == ju, 1.0, np.sqrt(2.0))
+    return M[..., iu, ju] * w
+
+
+def _embed(Re, Im, m, c) -> np.ndarray:
+    """Real embedding of the Hermitian ``[[m I, T^H], [T, c I]]``, T = Re + j Im (batched)."""
+    nz, nw = Re.shape[-2:]
+    batch = Re.shape[:-2]
+    Iw = np.broadcast_to(np.eye(nw), batch + (nw, nw)) * np.asarray(m)[..., None, None]
+    Iz = np.broadcast_to(np.eye(nz), batch + (nz, nz)) * np.asarray(c)[..., None, None]
+    ReT, ImT = np.swapaxes(Re, -1, -2), np.swapaxes(Im, -1, -2)
+    X = np.concatenate([np.concatenate([Iw, ReT], -1), np.concatenate([Re, Iz], -1)], -2)
+    Zw, Zz = np.zeros(batch + (nw, nw)), np.zeros(batch + (nz, nz))
+    Y = np.concatenate([np.concatenate([Zw, -ImT], -1), np.concatenate([Im, Zz], -1)], -2)
+    return np.concatenate([np.concatenate([X, -Y], -1), np.concatenate([Y, X], -1)], -2)
+
+
+@dataclass(frozen=True)
+class _DirectResult:
+    theta: np.ndarray
+    mu: float
+    status: str
+    iterations: int
+    solve_time: float
+    dual: float
+
+
+def _solve_direct(sampling: "_Sampling", scale1: float, c1: float, h2: tuple | None,
+                  theta0: float | None, size: int) -> _DirectResult:
+    """The sampled problem straight to Clarabel: x = [theta (N + 1), mu].
+
+    Minimise ``c1 mu + c2 ||c0 + Cmat theta||^2`` (``h2 = (c2, c0, Cmat)``) subject to the
+    sampled LMIs (PSD cones), mu >= 0 and, if given, theta_0 = ``theta0``.
+    """
+    import clarabel
+    import scipy.sparse as sp
+    N1 = size + 1
+    nv = N1 + 2            # theta, mu, nu (the H2 epigraph variable)
+    F1, G, Phi = sampling.F1, sampling.G, basis_response(sampling.basis, sampling.omega)
+    nf = F1.shape[0]
+    s = scale1
+    zero = np.zeros(nf)
+    const = _embed(s * F1.real, s * F1.imag, zero, np.ones(nf))
+    coefs = np.zeros((nf, nv) + const.shape[1:])
+    coefs[:, 0] = _embed(s * G.real, s * G.imag, zero, zero)
+    for k in range(size):
+        pr, pi = Phi[:, k].real[:, None, None], Phi[:, k].imag[:, None, None]
+        coefs[:, k + 1] = _embed(s * (pr * G.real - pi * G.imag),
+                                 s * (pr * G.imag + pi * G.real), zero, zero)
+    coefs[:, N1] = _embed(np.zeros_like(F1.real), np.zeros_like(F1.real), np.ones(nf), zero)
+    bv = _svec(const).reshape(-1)
+    Av = -np.moveaxis(_svec(coefs), 1, 2).reshape(-1, nv)
+    dim = const.shape[-1]
+    rows_A, rows_b, cones = [], [], []
+    if theta0 is not None:
+        e = np.zeros((1, nv))
+        e[0, 0] = 1.0
+        rows_A.append(e)
+        rows_b.append([theta0])
+        cones.append(clarabel.ZeroConeT(1))
+    e = np.zeros((1, nv))
+    e[0, N1] = -1.0
+    rows_A.append(e)
+    rows_b.append([0.0])
+    cones.append(clarabel.NonnegativeConeT(1))
+    q = np.zeros(nv)
+    q[N1] = c1
+    if h2 is not None:     # ||(nu - 1, 2 (c0 + Cmat theta))|| <= nu + 1: nu >= ||c0 + Cmat theta||^2
+        c2, c0, Cmat = h2
+        q[N1 + 1] = c2
+        soc = np.zeros((2 + c0.size, nv))
+        soc[0, N1 + 1] = soc[1, N1 + 1] = -1.0
+        soc[2:, :N1] = -2.0 * Cmat
+        rows_A.append(soc)
+        rows_b.append(np.concatenate([[1.0, -1.0], 2.0 * c0]))
+        cones.append(clarabel.SecondOrderConeT(2 + c0.size))
+    rows_A.append(Av)
+    rows_b.append(bv)
+    cones += [clarabel.PSDTriangleConeT(dim)] * nf
+    A = sp.csc_matrix(np.vstack(rows_A))
+    b = np.concatenate([np.asarray(r, dtype=float) for r in rows_b])
+    Pm = np.zeros((nv, nv))
+    const_obj = 0.0
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = SOLVER_TOL
+    settings.max_iter = 300
+    settings.max_threads = 1
+    solver = clarabel.DefaultSolver(sp.csc_matrix(np.triu(Pm)), q, A, b, cones, settings)
+    sol = solver.solve()
+    status = str(sol.status)
+    if "Infeasible" in status:
+        raise InfeasibleError(f"Youla SDP (basis {size}) infeasible", status=status)
+    if status not in ("Solved", "AlmostSolved"):
+        raise SolverError(f"Youla SDP (basis {size}) not solved", status=status)
+    x = np.asarray(sol.x, dtype=float)
+    return _DirectResult(x[:N1], float(max(x[N1], 0.0)),
+                         "optimal" if status == "Solved" else "optimal_inaccurate",
+                         int(sol.iterations), float(sol.solve_time),
+                         float(sol.obj_val_dual) + const_obj)
