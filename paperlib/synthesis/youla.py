@@ -74,6 +74,11 @@ CUT_RTOL = 1e-5
 #: Most cutting-plane rounds before a sampled design is given up (SolverError).
 MAX_CUTS = 30
 
+#: Looser tolerance of a second attempt of the sampled problem (Clarabel stopped with
+#: InsufficientProgress at SOLVER_TOL on SGC 1997's H-inf problem); the design is verified
+#: either way.
+RETRY_TOL = 1e-7
+
 #: Relative slack of the verification of a Youla design against its SDP levels (the SDP is
 #: solved on a truncated realization and to :data:`SOLVER_TOL`).
 VERIFY_RTOL = 1e-4
@@ -837,9 +842,15 @@ def _dual_value(fd: _FrequencyData, lam, V, a1, a2, strictly_proper: bool):
     if a2 == 0 or not np.any(fd.Hinf):
         d = 0.0
     elif strictly_proper:
-        f = [_weighted_h2_min(fd, lam, V, a1, a2, x)[0] for x in (-1.0, 0.0, 1.0)]
-        curv = f[0] + f[2] - 2 * f[1]
-        d = -(f[2] - f[0]) / (2 * curv) if curv > 0 else 0.0
+        # the value is a convex quadratic in d and the minimiser Q affine in d: three
+        # evaluations give both at the best d
+        (f0, q0), (f1, q1), (f2, q2) = (_weighted_h2_min(fd, lam, V, a1, a2, x)
+                                        for x in (-1.0, 0.0, 1.0))
+        curv = f0 + f2 - 2 * f1
+        d = -(f2 - f0) / (2 * curv) if curv > 0 else 0.0
+        value = f1 + d * (f2 - f0) / 2 + d * d * curv / 2
+        Q = q1 + d * (q2 - q0) / 2 + d * d * (q0 + q2 - 2 * q1) / 2
+        return float(value), Q
     else:
         # the H2 channel's feedthrough S1inf + Q(inf) Hinf must vanish
         d = float(np.linalg.lstsq(fd.Hinf.reshape(-1, 1), -fd.S1inf.reshape(-1), rcond=None)[0][0])
@@ -867,7 +878,7 @@ def _top_directions(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def mixed_lower_bound(P, nmeas: int, ncon: int, nz2: int,
                       weights: tuple[float, float] = (0.6, 0.4),
                       h2_strictly_proper: bool = False, design: YoulaDesign | None = None,
-                      grid_exponent: int = 16, iterations: int = 20, step: float = 4.0,
+                      grid_exponent: int = 16, iterations: int = 10, step: float = 4.0,
                       center: float | None = None, input_noise: float = INPUT_NOISE,
                       central: CentralController | None = None) -> YoulaLowerBound:
     """Lower bound of the mixed index over *all* stabilizing controllers (Lagrange dual).
@@ -883,7 +894,7 @@ def mixed_lower_bound(P, nmeas: int, ncon: int, nz2: int,
         Starting point of the dual variables.
     grid_exponent : int, default 16
         The grid of the unit circle has ``2**grid_exponent`` points (10..22).
-    iterations : int, default 20
+    iterations : int, default 10
         Exponentiated-gradient steps on lambda (0..100000).
     step : float, default 4.0
         Step of the ascent (relative to the gradient's maximum), > 0.
@@ -1180,20 +1191,28 @@ def _solve_direct(sampling: "_Sampling", scale1: float, c1: float, h2: tuple | N
     b = np.concatenate([np.asarray(r, dtype=float) for r in rows_b])
     Pm = np.zeros((nv, nv))
     const_obj = 0.0
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = SOLVER_TOL
-    settings.max_iter = 300
-    settings.max_threads = 1
-    solver = clarabel.DefaultSolver(sp.csc_matrix(np.triu(Pm)), q, A, b, cones, settings)
-    sol = solver.solve()
-    status = str(sol.status)
-    if "Infeasible" in status:
-        raise InfeasibleError(f"Youla SDP (basis {size}) infeasible", status=status)
-    if status not in ("Solved", "AlmostSolved"):
-        raise SolverError(f"Youla SDP (basis {size}) not solved", status=status)
+    qn = float(np.max(np.abs(q)))          # objective of order 1
+    for tol in (SOLVER_TOL, RETRY_TOL):
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = tol
+        settings.max_iter = 300
+        settings.max_threads = 1
+        # the embedded blocks are sparse; chordal decomposition of them stalled Clarabel
+        settings.chordal_decomposition_enable = False
+        solver = clarabel.DefaultSolver(sp.csc_matrix(np.triu(Pm)), q / qn, A, b, cones,
+                                        settings)
+        sol = solver.solve()
+        status = str(sol.status)
+        if "Infeasible" in status:
+            raise InfeasibleError(f"Youla SDP (basis {size}) infeasible", status=status)
+        if status in ("Solved", "AlmostSolved"):
+            break
+    else:
+        raise SolverError(f"Youla SDP (basis {size}) not solved at tolerance {RETRY_TOL:g}",
+                          status=status)
     x = np.asarray(sol.x, dtype=float)
     return _DirectResult(x[:N1], float(max(x[N1], 0.0)),
                          "optimal" if status == "Solved" else "optimal_inaccurate",
                          int(sol.iterations), float(sol.solve_time),
-                         float(sol.obj_val_dual) + const_obj)
+                         float(sol.obj_val_dual) * qn + const_obj)
