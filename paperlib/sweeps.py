@@ -36,7 +36,8 @@ import numpy as np
 
 from .synthesis import SynthesisError, Synthesizer, h2hinfsyn_lmi, mixed_index
 
-__all__ = ["SweepPoint", "pareto_sweep", "alpha_sweep", "refine_alpha", "successful",
+__all__ = ["SweepPoint", "YoulaPoint", "pareto_sweep", "alpha_sweep", "refine_alpha",
+           "youla_sweep", "successful",
            "failed", "best_point", "START_METHOD"]
 
 #: Default multiprocessing start method. "fork" (Linux) starts workers without re-importing;
@@ -369,3 +370,120 @@ def _reject(kwargs: dict[str, Any]) -> None:
     clash = sorted({"weights", "lyapunov_scale"} & set(kwargs))
     if clash:
         raise TypeError(f"{clash} are set by the sweep and cannot be passed")
+
+
+# --------------------------------------------------------------------------------------------
+# the Youla trade-off curve (issue 15)
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class YoulaPoint:
+    """One verified Youla design of :func:`youla_sweep` (picklable: no StateSpace).
+
+    Attributes
+    ----------
+    alpha1, alpha2 : float
+        Weights of the index.
+    gamma1, gamma2 : float or None
+        Achieved H-inf and H2 norms (None for a channel with zero weight, or a failure).
+    index, index_bound : float or None
+        Achieved index (an upper bound of the true optimum) and the SDP's.
+    basis_size, controller_order : int
+    wall_time : float
+        Time of the design [s].
+    error : str or None
+        ``"<ErrorType>: <message>"`` of a failed design.
+    """
+
+    alpha1: float
+    alpha2: float
+    gamma1: float | None
+    gamma2: float | None
+    index: float | None
+    index_bound: float | None
+    basis_size: int
+    controller_order: int
+    wall_time: float
+    error: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        """The design succeeded."""
+        return self.error is None
+
+
+def _youla_point(P: Any, nmeas: int, ncon: int, nz2: int, poles: tuple[float, ...],
+                 a1: float, kwargs: dict[str, Any]) -> YoulaPoint:
+    from .synthesis.youla import orthonormal_basis, youla_h2hinf
+
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            d = youla_h2hinf(P, nmeas, ncon, nz2, orthonormal_basis(poles),
+                             weights=(a1, 1.0 - a1), **kwargs)
+        except SynthesisError as exc:
+            return YoulaPoint(a1, 1.0 - a1, None, None, None, None, len(poles), 0,
+                              time.perf_counter() - start, f"{type(exc).__name__}: {exc}")
+    return YoulaPoint(a1, 1.0 - a1, d.gamma1, d.gamma2, d.index, d.index_bound, len(poles),
+                      d.controller_order, d.wall_time)
+
+
+def _youla_worker(task: float) -> YoulaPoint:
+    w = _WORKER
+    return _youla_point(w["P"], w["nmeas"], w["ncon"], w["nz2"], w["poles"], task,
+                        w["kwargs"])
+
+
+def _init_youla_worker(packed: tuple, nmeas: int, ncon: int, nz2: int, poles: tuple,
+                       kwargs: dict[str, Any]) -> None:
+    _WORKER.update(P=_unpack(packed), nmeas=nmeas, ncon=ncon, nz2=nz2, poles=poles,
+                   kwargs=kwargs)
+
+
+def youla_sweep(P: Any, nmeas: int, ncon: int, nz2: int, alpha1_values: Iterable[float],
+                poles: Sequence[float], processes: int = 2, start_method: str | None = None,
+                **design_kwargs: Any) -> list[YoulaPoint]:
+    """The true trade-off curve from above: one Youla design per ``alpha1`` (issue 15).
+
+    Parameters
+    ----------
+    P, nmeas, ncon, nz2
+        As for :func:`paperlib.synthesis.youla.youla_h2hinf`.
+    alpha1_values : iterable of float
+        Weights alpha1 in [0, 1] (alpha2 = 1 - alpha1).
+    poles : sequence of float
+        Basis poles [rad/s] (:func:`paperlib.synthesis.youla.orthonormal_basis`).
+    processes : int
+        Worker processes (1 = serial).
+    start_method : str, optional
+        Default :data:`START_METHOD`.
+    **design_kwargs
+        Passed to ``youla_h2hinf`` (``h2_strictly_proper``, ``hinf_method``, ...).
+
+    Returns
+    -------
+    list of YoulaPoint
+        In the order of ``alpha1_values``; failures are kept with their error.
+
+    Raises
+    ------
+    ValueError
+        An alpha1 outside [0, 1], or a bad ``processes``.
+
+    Examples
+    --------
+    >>> pts = youla_sweep(gp.P, 1, 1, 2, [0.2, 0.6], poles=(1e-3, 1.0, 1e3))  # doctest: +SKIP
+    """
+    tasks = [_weights(a)[0] for a in alpha1_values]
+    poles = tuple(float(p) for p in poles)
+    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
+        raise ValueError(f"processes = {processes!r} is out of range: allowed integer >= 1")
+    if processes == 1 or len(tasks) <= 1:
+        return [_youla_point(P, nmeas, ncon, nz2, poles, a, design_kwargs) for a in tasks]
+    method = START_METHOD if start_method is None else start_method
+    ctx = multiprocessing.get_context(method)
+    with _environment(WORKER_ENV if method != "fork" else {}):
+        pool = ctx.Pool(min(processes, len(tasks)), initializer=_init_youla_worker,
+                        initargs=(_pack(P), nmeas, ncon, nz2, poles, design_kwargs))
+    with pool:
+        return list(pool.imap(_youla_worker, tasks, chunksize=1))

@@ -103,6 +103,16 @@ def _reals(low: float, high: float) -> Check:
     return check
 
 
+def _ints(low: int, high: int) -> Check:
+    def check(name: str, value: Any) -> None:
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"{name} = {value!r} is out of range: allowed a list of integers "
+                             f"in [{low}, {high}]")
+        for i, v in enumerate(value):
+            check_int(f"{name}[{i}]", v, low, high)
+    return check
+
+
 def _weights(name: str, value: Any) -> None:
     ok = isinstance(value, (list, tuple)) and len(value) == 2
     ok = ok and all(_is_real(v) and math.isfinite(v) and v >= 0 for v in value)
@@ -138,6 +148,11 @@ NOTEBOOK_PARAMETERS: dict[str, dict[str, Check]] = {
                            "n_modes_truth": _int(1, 40), "masses": _reals(0.0, 5.0),
                            "t_final_long": _real(1e-3, 1e5), "n_time_long": _int(2, 10_000_000)},
     "07_reproduction": {"wide_search": _bool, "processes": _PROCESSES, "m_erratum": _PAYLOAD},
+    "08_true_tradeoff": {"n_points": _int(2, 1001), "youla_alpha1": _reals(0.0, 1.0),
+                         "n_basis": _int(0, 200), "curve_basis": _int(0, 200), "pole_low": _OMEGA, "pole_high": _OMEGA,
+                         "samples_per_decade": _int(2, 1000), "grid_exponent": _int(10, 22),
+                         "dual_iterations": _int(0, 100_000), "scaled_alpha": _real(1e-3, 1e3),
+                         "convergence_sizes": _ints(0, 200), "processes": _PROCESSES},
 }
 
 
@@ -166,6 +181,7 @@ NOTEBOOK_RELATIONS: dict[str, tuple[Callable[[Mapping[str, Any]], None], ...]] =
     "04_pareto_sweep": (_on_alpha1_grid,),
     "05_alpha_search": (_order("alpha_min_index", "alpha_max_index"),),
     "06_time_simulation": (_order("t_final", "t_final_long"),),
+    "08_true_tradeoff": (_order("pole_low", "pole_high"),),
 }
 
 #: Names IPython puts into a kernel's namespace (never parameters).
