@@ -15,23 +15,32 @@ basis (orthonormal Takenaka-Malmquist functions with real poles, :func:`orthonor
 the basis filters act on the outputs of a fixed system and T(Q)^T has the fixed realization
 ``(A, B, C(theta), D(theta))`` with C and D affine in theta. Then
 
-- the H-inf channel: the bounded-real lemma in ``(P_inf, mu, theta)`` is an LMI
-  (``||T_inf||_inf^2 <= mu``);
-- the H2 channel: with A and B fixed, its Gramian Wc is fixed and ``||T_2||_2^2 =
+- the H-inf channel, with its own constraint, either the bounded-real lemma in
+  ``(P_inf, mu, theta)`` (``hinf_method="brl"``, an LMI of size ``n_fixed + nw N``; its cost
+  grows like N^3.5 and Clarabel stopped short of the optimum on the beam: 0.1178 against
+  0.1169 sampled on the same 12 functions), or sampled in frequency
+  (``hinf_method="sampled"``: ``sigma_max(T(j omega_i))^2 <= mu`` at log-spaced frequencies,
+  an LMI of size 2 (nz + nw) each, solved by Clarabel directly), with cutting planes at the
+  peaks of the loop until its exact norm (:func:`paperlib.norms.hinf_norm` of the
+  parameterized realization) is within :data:`CUT_RTOL` of the sampled level; the level
+  reported is that exact norm;
+- the H2 channel: with A and B fixed its Gramian Wc is fixed and ``||T_2||_2^2 =
   trace(C(theta) Wc C(theta)')`` exactly: the Gramian LMI ``[[Wc^-1, C'], [C, Z]] >= 0`` with
-  its own Lyapunov matrix, written as the second-order cone it reduces to;
+  its own Lyapunov matrix, written as the second-order cone it reduces to (strictly proper
+  part, or with theta_0 fixed so that the feedthrough vanishes);
 
 and ``alpha1 mu + alpha2 nu`` is minimised with no common Lyapunov matrix. Each finite basis
 gives a controller of order ``n + N`` (J and the N basis states), reduced to a minimal
-balanced realization and verified (:func:`paperlib.norms.verify`): its *achieved* index is an
-upper bound of the true optimum that falls as the basis grows. The single objectives are the
-weights (1, 0) and (0, 1).
+realization and verified (:func:`paperlib.norms.verify`): its *achieved* index is an upper
+bound of the true optimum that falls as the basis grows. The single objectives are the
+weights (1, 0) and (0, 1). :func:`mixed_lower_bound` bounds the optimum from below over all
+stabilizing controllers (frequency-domain Lagrange dual, :class:`YoulaLowerBound`).
 
 Numerics: the closed loop is time scaled (``s = w0 s'``, w0 the geometric mean of its pole
 magnitudes) and each channel's outputs are scaled so that the central loop's norm is 1, the
 fixed part is balanced and truncated at relative Hankel singular value
 :data:`TRUNCATION_RTOL` (only numerically non-minimal states), and the whole realization is
-balanced once more so that the BRL's Lyapunov matrix is O(1).
+diagonally balanced once more so that the BRL's Lyapunov matrix is O(1).
 """
 from __future__ import annotations
 
@@ -43,10 +52,11 @@ import control as ct
 import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
+from scipy.optimize import minimize_scalar
 
 from ..errors import InfeasibleError, NotStabilizableError, SolverError, VerificationError
 from ..norms import h2_norm, hinf_norm, is_stable, verify
-from ..validate import check_int, check_positive, check_real
+from ..validate import check_int, check_positive
 from .preprocess import _as_statespace, _balance_vector, _partition
 
 __all__ = ["CentralController", "YoulaBasis", "YoulaDesign", "central_controller",
@@ -197,10 +207,11 @@ def central_controller(P, nmeas: int, ncon: int, input_noise: float = INPUT_NOIS
                        control_weight: float = 1e-6) -> CentralController:
     """Riccati state feedback and Kalman filter for the plant, with noise on u for the filter.
 
-    F minimises ``||C1 x + D12 u||^2 + control_weight^2 ||B1|| ... ||u||^2`` (LQR with
-    ``R = D12'D12 + (control_weight ||D12|| or 1)^2 I``), L is the Kalman gain for the process noise ``B1 w +
-    input_noise ||B1|| B2/||B2|| w_u`` and measurement noise ``D21 w`` (plus a regularisation
-    where ``D21 D21'`` is singular).
+    F is the LQR gain for ``||C1 x + D12 u||^2`` with ``R = D12'D12 + (control_weight
+    ||D12||)^2 I``; L is the Kalman gain for the process noise ``B1 w + input_noise ||B1||
+    B2/||B2|| w_u`` and the measurement noise ``D21 w`` (the same relative regularisation of
+    its covariance). Neither needs to be good: Q corrects the loop; they only have to
+    stabilize it.
 
     Parameters
     ----------
@@ -482,6 +493,31 @@ def _check_weights(weights) -> tuple[float, float]:
     return a1, a2
 
 
+def _checked_problem(P, nmeas: int, ncon: int, nz2: int, weights: tuple[float, float],
+                     h2_strictly_proper: bool) -> tuple[ct.StateSpace, int, int]:
+    """(P as a StateSpace, nz, nz_inf) after the checks shared by the design and the bound.
+
+    Raises
+    ------
+    ValueError
+        ``h2_strictly_proper`` not a bool, ``nmeas`` or ``ncon`` not 1, ``nz2`` not in
+        [0, nz], or a weighted channel without rows.
+    """
+    if not isinstance(h2_strictly_proper, bool):
+        raise ValueError(f"h2_strictly_proper = {h2_strictly_proper!r} is out of range: "
+                         "allowed True or False")
+    P = _as_statespace(P)
+    check_int("nmeas", nmeas, 1, 1)
+    check_int("ncon", ncon, 1, 1)
+    nz = P.noutputs - nmeas
+    check_int("nz2", nz2, 0, nz)
+    nzi = nz - nz2
+    if (weights[0] > 0 and nzi == 0) or (weights[1] > 0 and nz2 == 0):
+        raise ValueError(f"nz2 = {nz2} leaves a weighted channel empty (weights {weights!r}, "
+                         f"nz = {nz})")
+    return P, nz, nzi
+
+
 def _time_scale(AG: np.ndarray, basis: YoulaBasis) -> float:
     mags = np.abs(np.concatenate([np.linalg.eigvals(AG), -np.asarray(basis.poles)]))
     mags = mags[mags > 1e-12 * mags.max()] if mags.size and mags.max() > 0 else mags
@@ -548,24 +584,11 @@ def youla_h2hinf(P, nmeas: int, ncon: int, nz2: int, basis: YoulaBasis,
     a1, a2 = _check_weights(weights)
     if not isinstance(basis, YoulaBasis):
         raise TypeError(f"basis must be a YoulaBasis, got {type(basis).__name__}")
-    if not isinstance(h2_strictly_proper, bool):
-        raise ValueError(f"h2_strictly_proper = {h2_strictly_proper!r} is out of range: "
-                         "allowed True or False")
     if hinf_method not in ("brl", "sampled"):
         raise ValueError(f"hinf_method = {hinf_method!r} is out of range: allowed 'brl' or "
                          "'sampled'")
     check_int("samples_per_decade", samples_per_decade, 2, 1000)
-    P = _as_statespace(P)
-    check_int("nmeas", nmeas, 1, 1)
-    check_int("ncon", ncon, 1, 1)
-    nz = P.noutputs - nmeas
-    check_int("nz2", nz2, 0, nz)
-    nzi = nz - nz2
-    if a1 > 0 and nzi == 0:
-        raise ValueError("weights = ... alpha1 > 0 needs an H-inf channel: nz2 must be below "
-                         f"nz = {nz}")
-    if a2 > 0 and nz2 == 0:
-        raise ValueError("alpha2 > 0 needs an H2 channel: nz2 must be >= 1")
+    P, nz, nzi = _checked_problem(P, nmeas, ncon, nz2, (a1, a2), h2_strictly_proper)
     parts = _partition(P, nmeas, ncon)
     cc = central_controller(P, nmeas, ncon, input_noise) if central is None else central
     w0 = _time_scale(_loop_blocks(parts, cc)[0], basis)
@@ -928,17 +951,7 @@ def mixed_lower_bound(P, nmeas: int, ncon: int, nz2: int,
     check_positive("step", step)
     if center is not None:
         check_positive("center", center)
-    if not isinstance(h2_strictly_proper, bool):
-        raise ValueError(f"h2_strictly_proper = {h2_strictly_proper!r} is out of range: "
-                         "allowed True or False")
-    P = _as_statespace(P)
-    check_int("nmeas", nmeas, 1, 1)
-    check_int("ncon", ncon, 1, 1)
-    nz = P.noutputs - nmeas
-    check_int("nz2", nz2, 0, nz)
-    nzi = nz - nz2
-    if (a1 > 0 and nzi == 0) or (a2 > 0 and nz2 == 0):
-        raise ValueError(f"nz2 = {nz2} leaves a weighted channel empty (weights {weights!r})")
+    P, nz, nzi = _checked_problem(P, nmeas, ncon, nz2, (a1, a2), h2_strictly_proper)
     parts = _partition(P, nmeas, ncon)
     cc = central_controller(P, nmeas, ncon, input_noise) if central is None else central
     a = _grid_center(_loop_blocks(parts, cc)[0]) if center is None else float(center)
@@ -1043,7 +1056,6 @@ def _peak_frequencies(parts, cc, rows, basis, theta, omega_dense, F1d, Gd, level
     out = []
     for i in idx:
         lo, hi = np.log(omega_dense[i - 1]), np.log(omega_dense[i + 1])
-        from scipy.optimize import minimize_scalar
 
         def neg(lw):
             w = np.array([np.exp(lw)])
