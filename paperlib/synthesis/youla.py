@@ -406,7 +406,9 @@ class YoulaDesign:
     solve_time, wall_time : float
         Clarabel time and the whole call's time [s].
     dual : float
-        Clarabel's dual objective of the SDP (index units): a bound for *this basis* only.
+        Clarabel's dual objective of the (last) SDP in index units, NaN where cvxpy does not
+        expose it: a claim about *this basis* (and, sampled, these frequencies) only, never a
+        bound of the true optimum (that is :func:`mixed_lower_bound`).
     verification : str
         :meth:`paperlib.norms.Verification.summary`.
     """
