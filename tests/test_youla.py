@@ -23,8 +23,8 @@ from paperlib.synthesis.youla import (YoulaBasis, basis_response, central_contro
 from test_synthesis import SGC_H2, SGC_H2_OPT, SGC_HINF, SGC_HINF_OPT, SGC_MIXED
 
 #: Basis of the SGC tests: 8 orthonormal functions with poles log-spaced over 0.1..100 rad/s
-#: (the plant's poles are at 0.1-5 rad/s). Measured: H-inf 9.5357 (BRL) / 9.5341 (sampled),
-#: 0.29 % / 0.27 % above the optimum 9.5081; H2 7.748351, the optimum itself.
+#: (the plant's poles are at 0.1-5 rad/s). Measured: H-inf 9.5357 (BRL and sampled),
+#: 0.29 % above the optimum 9.5081; H2 7.748351, the optimum itself.
 SGC_BASIS = orthonormal_basis(log_spaced_poles(8, 0.1, 100.0))
 #: Convergence target of the issue: the Youla optima within 0.5 % of the engine's.
 CONVERGENCE_RTOL = 5e-3

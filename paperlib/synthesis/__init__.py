@@ -42,6 +42,10 @@ Modules, one per stage: :mod:`.options` (options and every tuning constant),
 :mod:`.reconstruct`, :mod:`.engine` (:class:`Synthesizer`, the driver), :mod:`.records`
 (:class:`Design`, :class:`SynthesisInfo`, :class:`Certificate`, :class:`Scaling`) and
 :mod:`.api` (the public functions). The engine knows nothing of the paper's plant.
+:mod:`.youla` is the other route to the mixed problem (imported on its own): Youla-Kucera
+designs around an observer-based central controller with separate Lyapunov matrices per
+channel (verified upper bounds of the true optimum that converge with the basis) and the
+frequency-domain Lagrange dual that bounds the optimum from below.
 """
 from __future__ import annotations
 

@@ -909,7 +909,10 @@ def mixed_lower_bound(P, nmeas: int, ncon: int, nz2: int,
     """Lower bound of the mixed index over *all* stabilizing controllers (Lagrange dual).
 
     See :class:`YoulaLowerBound`. The dual variables start from ``design``'s loop (lambda
-    where its H-inf channel is near its peak, v its top singular directions) if given.
+    where its H-inf channel is near its peak, v its top singular directions) if given; pass
+    a good design whenever the H-inf channel is weighted: started from the central loop, ten
+    steps gave 0.386 on SGC 1997's H-inf problem (optimum 9.508), from an 8-function Youla
+    design 9.498.
 
     Parameters
     ----------
