@@ -151,3 +151,19 @@ def test_h2_feedthrough_that_no_controller_cancels_is_infeasible():
     P = ct.ss(SGC_H2.A, SGC_H2.B, SGC_H2.C, SGC_H2.D + np.vstack([[[0.5, 0.0]], np.zeros((3, 2))]))
     with pytest.raises(InfeasibleError):
         youla_h2hinf(P, 1, 1, 3, SGC_BASIS, weights=(0.0, 1.0))
+
+
+@pytest.mark.parametrize("method", ["brl", "sampled"])
+def test_constrained_form(method):
+    """min gamma2 s.t. gamma1 <= c: the constraint holds, gamma2 is not below the H2
+    optimum, and a looser c gives a lower gamma2 (a larger feasible set, same basis)."""
+    out = []
+    for c in (11.0, 14.0):
+        d = youla_h2hinf(SGC_MIXED, 1, 1, 3, SGC_BASIS, hinf_max=c, hinf_method=method)
+        assert d.gamma1 <= c * (1 + 1e-4)
+        assert d.gamma2 >= SGC_H2_OPT * (1 - 1e-4)
+        assert d.weights == (0.0, 1.0) and d.index == pytest.approx(d.gamma2 ** 2)
+        out.append(d.gamma2)
+    assert out[1] <= out[0] * (1 + 1e-4)
+    with pytest.raises(ValueError, match="hinf_max"):
+        youla_h2hinf(SGC_MIXED, 1, 1, 3, SGC_BASIS, hinf_max=-1.0)

@@ -530,7 +530,7 @@ def youla_h2hinf(P, nmeas: int, ncon: int, nz2: int, basis: YoulaBasis,
                  weights: tuple[float, float] = (0.6, 0.4), h2_strictly_proper: bool = False,
                  input_noise: float = INPUT_NOISE,
                  central: CentralController | None = None, hinf_method: str = "brl",
-                 samples_per_decade: int = 20) -> YoulaDesign:
+                 samples_per_decade: int = 20, hinf_max: float | None = None) -> YoulaDesign:
     """Minimise ``alpha1 ||T_inf||_inf^2 + alpha2 ||T_2||_2^2`` over Q in the basis span.
 
     Separate Lyapunov matrices for the two channels (the mixed problem of paper eq. 28-29
@@ -557,11 +557,19 @@ def youla_h2hinf(P, nmeas: int, ncon: int, nz2: int, basis: YoulaBasis,
         (:func:`central_controller`).
     central : CentralController, optional
         A central controller to re-use (else computed).
+    hinf_method : {"brl", "sampled"}
+        H-inf constraint: bounded-real lemma or frequency samples with cutting planes (see
+        the module docstring).
+    samples_per_decade : int
+        Initial frequency samples per decade of the sampled constraint (2..1000).
+    hinf_max : float, optional
+        The constrained form (paper eq. 28): minimise gamma2 subject to gamma1 <= hinf_max;
+        ``weights`` are then ignored (the result's are (0, 1)).
 
     Returns
     -------
     YoulaDesign
-        Verified.
+        Verified (with ``hinf_max``, also gamma1 <= hinf_max within the verification slack).
 
     Raises
     ------
@@ -590,7 +598,12 @@ def youla_h2hinf(P, nmeas: int, ncon: int, nz2: int, basis: YoulaBasis,
         raise ValueError(f"hinf_method = {hinf_method!r} is out of range: allowed 'brl' or "
                          "'sampled'")
     check_int("samples_per_decade", samples_per_decade, 2, 1000)
-    P, nz, nzi = _checked_problem(P, nmeas, ncon, nz2, (a1, a2), h2_strictly_proper)
+    if hinf_max is not None:        # the constrained form (eq. 28): min gamma2 s.t. gamma1 <= c
+        check_positive("hinf_max", hinf_max)
+        a1, a2 = 0.0, 1.0
+    want_inf = a1 > 0 or hinf_max is not None
+    P, nz, nzi = _checked_problem(P, nmeas, ncon, nz2, (float(want_inf), a2),
+                                  h2_strictly_proper)
     parts = _partition(P, nmeas, ncon)
     cc = central_controller(P, nmeas, ncon, input_noise) if central is None else central
     w0 = _time_scale(_loop_blocks(parts, cc)[0], basis)
@@ -598,11 +611,13 @@ def youla_h2hinf(P, nmeas: int, ncon: int, nz2: int, basis: YoulaBasis,
     cons, obj, chans, dropped = [], 0, {}, 0
     margin = 10 * SOLVER_TOL
     sampled = None
-    if a1 > 0:
+    if want_inf:
         ch = _channel(parts, cc, slice(0, nzi), basis, w0, "inf")
         mu = cp.Variable(nonneg=True)
         if hinf_method == "brl":
             cons += _hinf_constraint(ch, theta, mu, margin)
+            if hinf_max is not None:
+                cons.append(mu <= (hinf_max * ch.scale) ** 2)
         else:
             sampled = _Sampling.build(parts, cc, slice(0, nzi), basis, samples_per_decade)
         obj = obj + a1 * mu / ch.scale ** 2
@@ -637,7 +652,9 @@ def youla_h2hinf(P, nmeas: int, ncon: int, nz2: int, basis: YoulaBasis,
             h2 = (a2 * w0 / ch2.scale ** 2, c0, Cmat)
         t0 = theta0 if ("2" in chans and not h2_strictly_proper) else None
         while True:
-            res = _solve_direct(sampled, ch1.scale, a1 / ch1.scale ** 2, h2, t0, basis.size)
+            mu_max = None if hinf_max is None else (hinf_max * ch1.scale) ** 2
+            res = _solve_direct(sampled, ch1.scale, a1 / ch1.scale ** 2, h2, t0, basis.size,
+                                mu_max)
             iterations += res.iterations
             solve_time += res.solve_time
             level = float(np.sqrt(res.mu))
@@ -660,6 +677,9 @@ def youla_h2hinf(P, nmeas: int, ncon: int, nz2: int, basis: YoulaBasis,
         g1b = float(np.sqrt(max(mu_val, 0.0)) / chans["inf"][0].scale)
     if "2" in chans:
         g2b = float(np.sqrt(max(nu_val, 0.0) * w0) / chans["2"][0].scale)
+    if hinf_max is not None and g1b > hinf_max * (1 + VERIFY_RTOL):
+        raise VerificationError(f"Youla design (basis {basis.size}): H-inf level {g1b:.6g} "
+                                f"above hinf_max = {hinf_max:.6g}", status="hinf_max exceeded")
     if "2" in chans and not h2_strictly_proper:
         th[0] = theta0       # exactly: a 1e-10 residue would make the H2 norm infinite
     for K in _controllers(cc, basis, th):
@@ -1153,11 +1173,11 @@ class _DirectResult:
 
 
 def _solve_direct(sampling: "_Sampling", scale1: float, c1: float, h2: tuple | None,
-                  theta0: float | None, size: int) -> _DirectResult:
+                  theta0: float | None, size: int, mu_max: float | None = None) -> _DirectResult:
     """The sampled problem straight to Clarabel: x = [theta (N + 1), mu].
 
     Minimise ``c1 mu + c2 ||c0 + Cmat theta||^2`` (``h2 = (c2, c0, Cmat)``) subject to the
-    sampled LMIs (PSD cones), mu >= 0 and, if given, theta_0 = ``theta0``.
+    sampled LMIs (PSD cones), mu >= 0, mu <= ``mu_max`` and theta_0 = ``theta0`` (if given).
     """
     import clarabel
     import scipy.sparse as sp
@@ -1190,6 +1210,10 @@ def _solve_direct(sampling: "_Sampling", scale1: float, c1: float, h2: tuple | N
     rows_A.append(e)
     rows_b.append([0.0])
     cones.append(clarabel.NonnegativeConeT(1))
+    if mu_max is not None:             # mu <= mu_max (the constrained form)
+        rows_A.append(-e)
+        rows_b.append([mu_max])
+        cones.append(clarabel.NonnegativeConeT(1))
     q = np.zeros(nv)
     q[N1] = c1
     if h2 is not None:     # ||(nu - 1, 2 (c0 + Cmat theta))|| <= nu + 1: nu >= ||c0 + Cmat theta||^2
