@@ -93,10 +93,11 @@ def _bool(name: str, value: Any) -> None:
         raise ValueError(f"{name} = {value!r} is out of range: allowed True or False")
 
 
-def _reals(low: float, high: float) -> Check:
+def _reals(low: float, high: float, allow_empty: bool = False) -> Check:
     def check(name: str, value: Any) -> None:
-        if not isinstance(value, (list, tuple)) or not value:
-            raise ValueError(f"{name} = {value!r} is out of range: allowed a non-empty list of "
+        if not isinstance(value, (list, tuple)) or not (value or allow_empty):
+            what = "a list" if allow_empty else "a non-empty list"
+            raise ValueError(f"{name} = {value!r} is out of range: allowed {what} of "
                              f"reals in [{low:g}, {high:g}]")
         for i, v in enumerate(value):
             check_real(f"{name}[{i}]", v, low, high)
@@ -152,7 +153,8 @@ NOTEBOOK_PARAMETERS: dict[str, dict[str, Check]] = {
                          "n_basis": _int(0, 200), "curve_basis": _int(0, 200), "pole_low": _OMEGA, "pole_high": _OMEGA,
                          "samples_per_decade": _int(2, 1000), "grid_exponent": _int(10, 22),
                          "dual_iterations": _int(0, 100_000), "scaled_alpha": _real(1e-3, 1e3),
-                         "convergence_sizes": _ints(0, 200), "processes": _PROCESSES},
+                         "convergence_sizes": _ints(0, 200),
+                         "constrained_levels": _reals(1e-12, 1e12, allow_empty=True), "processes": _PROCESSES},
 }
 
 
