@@ -52,7 +52,7 @@ def test_sgc_hinf_converges_to_engine_optimum(method):
     assert d.gamma1 == pytest.approx(SGC_HINF_OPT, rel=CONVERGENCE_RTOL)
     assert d.gamma1 == pytest.approx(engine.gamma1_bound, rel=CONVERGENCE_RTOL)
     lb = mixed_lower_bound(SGC_HINF, 1, 1, 0, (1.0, 0.0), design=d, grid_exponent=12)
-    assert np.sqrt(lb.value) <= SGC_HINF_OPT * (1 + 1e-4) <= d.gamma1
+    assert np.sqrt(lb.guarded) <= SGC_HINF_OPT * (1 + 1e-4) <= d.gamma1
 
 
 def test_sgc_h2_reaches_optimum_and_lower_bound():
@@ -61,7 +61,7 @@ def test_sgc_h2_reaches_optimum_and_lower_bound():
     assert d.gamma2 == pytest.approx(SGC_H2_OPT, rel=1e-4)
     assert d.gamma2 == pytest.approx(engine.gamma2_bound, rel=CONVERGENCE_RTOL)
     lb = mixed_lower_bound(SGC_H2, 1, 1, 3, (0.0, 1.0), grid_exponent=12)
-    assert lb.value <= d.index * (1 + 1e-9)
+    assert lb.guarded <= lb.value <= d.index * (1 + 1e-9)
     assert np.sqrt(lb.value) == pytest.approx(SGC_H2_OPT, rel=1e-4)
     assert lb.grid_change < 1e-6
 
@@ -78,8 +78,8 @@ def test_sgc_mixed_bracket(alpha1):
     common = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=w)
     common_achieved = w[0] * common.gamma1 ** 2 + w[1] * common.gamma2 ** 2
     common_bound = w[0] * common.gamma1_bound ** 2 + w[1] * common.gamma2_bound ** 2
-    assert lb.value <= d.index                           # upper bound never below the lower
-    assert lb.value <= common_achieved
+    assert lb.guarded <= d.index                         # upper bound never below the lower
+    assert lb.guarded <= common_achieved
     assert d.index <= common_bound
     assert lb.grid_change < 1e-3
 
@@ -114,7 +114,8 @@ def test_beam_youla_between_lower_bound_and_common_lyapunov():
                      samples_per_decade=8)
     lb = mixed_lower_bound(gp.P, gp.nmeas, gp.ncon, gp.nz2, (0.6, 0.4),
                            gp.h2_strictly_proper, design=d, grid_exponent=14)
-    assert lb.value <= d.index
+    assert lb.guarded <= lb.extrapolated <= lb.value
+    assert lb.guarded <= d.index
     assert d.index < 0.02646        # the common-Lyapunov index bound of the engine
 
 

@@ -785,10 +785,13 @@ class YoulaLowerBound:
     ``s = a (1 + z)/(1 - z)``). lambda is improved by exponentiated-gradient ascent (the dual
     function is concave in it); every iterate gives a valid bound, the largest is returned.
 
+    The value on a finite grid is *not* a bound by itself (it converges from above);
+    :attr:`guarded` subtracts twice the measured grid error and is what callers should use.
+
     Attributes
     ----------
     value : float
-        The bound on the finest grid.
+        The dual function on the grid (an overestimate of the continuous one).
     coarse_value : float
         The same dual variables evaluated on a grid of half the points (the discretisation
         check: ``grid_change`` is their relative difference).
@@ -809,6 +812,26 @@ class YoulaLowerBound:
     iterations: int
     weights: tuple[float, float]
     wall_time: float
+
+    @property
+    def extrapolated(self) -> float:
+        """First-order Richardson limit ``2 value - coarse_value`` of the gridded dual.
+
+        The gridded value converges from *above* like 1/M (the log singularities of the
+        weight at the zeros of T2 T3 on the axis): measured on the beam at alpha1 = 0.6,
+        2^15..2^17 points gave 0.0167537, 0.0167457, 0.0167412 with half-grid differences
+        1.5e-5, 7.5e-6, 3.7e-6, and this limit 0.0167387, 0.0167382, 0.0167375. An
+        estimate, not a bound.
+        """
+        return 2.0 * self.value - self.coarse_value
+
+    @property
+    def guarded(self) -> float:
+        """``value - 2 |coarse_value - value|``: the gridded dual less twice its measured grid
+        error (the observed error is about once that difference), the number to use as
+        the lower bound. Still not a rigorous certificate: it rests on the measured
+        1/M convergence."""
+        return self.value - 2.0 * abs(self.coarse_value - self.value)
 
 
 def _frequency_data(parts: dict, cc: CentralController, nzi: int, nz2: int, M: int,
