@@ -51,7 +51,9 @@ best = designs[max(designs)]
 for ge in (15, 16):
     lb, tw, tc = timed(lambda: mixed_lower_bound(gp.P, 1, 1, gp.nz2, w, gp.h2_strictly_proper,
                                                  design=best, grid_exponent=ge, central=cc))
-    print(f"lower bound 2^{ge}  {lb.value:.6g} (half grid {lb.coarse_value:.6g}), wall {tw:.2f} s "
+    print(f"lower bound 2^{ge}  grid value {lb.value:.6g} (half grid {lb.coarse_value:.6g}), "
+          f"extrapolated {lb.extrapolated:.6g}, guarded {lb.guarded:.6g}; wall {tw:.2f} s "
           f"cpu {tc:.2f} s")
     for n, d in designs.items():
-        print(f"   bracket at N={n:3d}: {100 * (d.index / lb.value - 1):.3f} %")
+        print(f"   bracket at N={n:3d} against the guarded bound: "
+              f"{100 * (d.index / lb.guarded - 1):.3f} %")
