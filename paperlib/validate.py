@@ -93,13 +93,24 @@ def _bool(name: str, value: Any) -> None:
         raise ValueError(f"{name} = {value!r} is out of range: allowed True or False")
 
 
-def _reals(low: float, high: float) -> Check:
+def _reals(low: float, high: float, allow_empty: bool = False) -> Check:
     def check(name: str, value: Any) -> None:
-        if not isinstance(value, (list, tuple)) or not value:
-            raise ValueError(f"{name} = {value!r} is out of range: allowed a non-empty list of "
+        if not isinstance(value, (list, tuple)) or not (value or allow_empty):
+            what = "a list" if allow_empty else "a non-empty list"
+            raise ValueError(f"{name} = {value!r} is out of range: allowed {what} of "
                              f"reals in [{low:g}, {high:g}]")
         for i, v in enumerate(value):
             check_real(f"{name}[{i}]", v, low, high)
+    return check
+
+
+def _ints(low: int, high: int) -> Check:
+    def check(name: str, value: Any) -> None:
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"{name} = {value!r} is out of range: allowed a list of integers "
+                             f"in [{low}, {high}]")
+        for i, v in enumerate(value):
+            check_int(f"{name}[{i}]", v, low, high)
     return check
 
 
@@ -138,6 +149,12 @@ NOTEBOOK_PARAMETERS: dict[str, dict[str, Check]] = {
                            "n_modes_truth": _int(1, 40), "masses": _reals(0.0, 5.0),
                            "t_final_long": _real(1e-3, 1e5), "n_time_long": _int(2, 10_000_000)},
     "07_reproduction": {"wide_search": _bool, "processes": _PROCESSES, "m_erratum": _PAYLOAD},
+    "08_true_tradeoff": {"n_points": _int(2, 1001), "youla_alpha1": _reals(0.0, 1.0),
+                         "n_basis": _int(0, 200), "curve_basis": _int(0, 200), "pole_low": _OMEGA, "pole_high": _OMEGA,
+                         "samples_per_decade": _int(2, 1000), "grid_exponent": _int(10, 22),
+                         "dual_iterations": _int(0, 100_000), "scaled_alpha": _real(1e-3, 1e3),
+                         "convergence_sizes": _ints(0, 200),
+                         "constrained_levels": _reals(1e-12, 1e12, allow_empty=True), "processes": _PROCESSES},
     "09_engineering": {"lyapunov_scale": _real(1e-3, 1e3), "weights": _weights,
                        "reduction_rtol": _real(1e-6, 0.5), "payloads": _reals(0.0, 0.5),
                        "n_modes_truth": _int(2, 40), "n_envelope": _int(2, 1001),
@@ -172,6 +189,7 @@ NOTEBOOK_RELATIONS: dict[str, tuple[Callable[[Mapping[str, Any]], None], ...]] =
     "04_pareto_sweep": (_on_alpha1_grid,),
     "05_alpha_search": (_order("alpha_min_index", "alpha_max_index"),),
     "06_time_simulation": (_order("t_final", "t_final_long"),),
+    "08_true_tradeoff": (_order("pole_low", "pole_high"),),
     "09_engineering": (_order("wu_zero", "wu_pole"), _order("dt", "t_final")),
 }
 
