@@ -23,6 +23,7 @@ care about conditioning).
 from __future__ import annotations
 
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import control as ct
@@ -32,6 +33,7 @@ import slycot
 from scipy.optimize import minimize_scalar
 
 from paperlib.errors import VerificationError
+from paperlib.validate import check_columns as _check_columns
 
 __all__ = [
     "STABILITY_RTOL",
@@ -805,9 +807,11 @@ class Verification:
         return self
 
 
-def _rows(sys: ct.StateSpace, rows: slice) -> ct.StateSpace:
-    """Sub-system made of the selected output rows."""
-    return ct.ss(sys.A, sys.B, np.asarray(sys.C)[rows, :], np.asarray(sys.D)[rows, :])
+def _rows(sys: ct.StateSpace, rows: slice, cols: Sequence[int] | None = None) -> ct.StateSpace:
+    """Sub-system made of the selected output rows (and input columns, None: all)."""
+    cols = slice(None) if cols is None else list(cols)
+    return ct.ss(sys.A, np.asarray(sys.B)[:, cols], np.asarray(sys.C)[rows, :],
+                 np.asarray(sys.D)[rows, :][:, cols])
 
 
 def _static(gain) -> ct.StateSpace:
@@ -837,7 +841,8 @@ def _check_bound(name: str, value) -> float | None:
 def verify(P, K, nz_inf: int | None = None, nz2: int | None = None,
            gamma1_bound: float | None = None, gamma2_bound: float | None = None,
            rtol: float = 1e-3, h2_strictly_proper: bool = False,
-           robust_rtol: float = ROBUST_STABILITY_RTOL) -> Verification:
+           robust_rtol: float = ROBUST_STABILITY_RTOL, w_inf: Sequence[int] | None = None,
+           w2: Sequence[int] | None = None) -> Verification:
     """Close the loop ``P.lft(K)`` and compute its stability and achieved norms (Remark 2).
 
     Parameters
@@ -864,6 +869,9 @@ def verify(P, K, nz_inf: int | None = None, nz2: int | None = None,
         robustly stable. A loop that is stable (:func:`is_stable`) but has a pole closer than
         that to the imaginary axis, relative to the pole's own frequency, fails verification
         ("not robustly stable").
+    w_inf, w2 : sequence of int, optional
+        Input columns of w driving the H-inf and the H2 channel (separate exogenous inputs
+        per channel, eq. 19-21); None: all of w (the shared-w layout of eq. 22).
 
     Returns
     -------
@@ -897,14 +905,16 @@ def verify(P, K, nz_inf: int | None = None, nz2: int | None = None,
     nz = P.noutputs - K.ninputs
     _check_count("nz_inf", nz_inf, nz)
     _check_count("nz2", nz2, nz)
+    nw = P.ninputs - K.noutputs
+    w_inf, w2 = _check_columns("w_inf", w_inf, nw), _check_columns("w2", w2, nw)
     nothing = nz_inf is None and nz2 is None and gamma1_bound is None and gamma2_bound is None
     want1 = nothing or nz_inf is not None or gamma1_bound is not None
     want2 = nothing or nz2 is not None or gamma2_bound is not None
     # lft also passes through K's extra outputs (if any) below z: keep only the z rows
     z1 = slice(0, nz_inf if nz_inf is not None else nz)
     z2 = slice(nz - (nz2 if nz2 is not None else nz), nz)
-    gamma1 = hinf_norm(_rows(cl, z1)) if want1 else None
-    gamma2 = h2_norm(_rows(cl, z2), strictly_proper=h2_strictly_proper) if want2 else None
+    gamma1 = hinf_norm(_rows(cl, z1, w_inf)) if want1 else None
+    gamma2 = h2_norm(_rows(cl, z2, w2), strictly_proper=h2_strictly_proper) if want2 else None
     poles = _poles(cl)
     mags = np.abs(poles)
     stable = is_stable(cl)

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["check_positive", "check_int", "check_real", "check_parameters",
+__all__ = ["check_positive", "check_int", "check_real", "check_columns", "check_parameters",
            "NOTEBOOK_PARAMETERS"]
 
 
@@ -62,6 +62,38 @@ def check_int(name: str, value: Any, low: int, high: int) -> None:
     if (isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer))
             or not low <= value <= high):
         raise ValueError(f"{name} = {value!r} is out of range: allowed integer in [{low}, {high}]")
+
+
+def check_columns(name: str, cols: Any, nw: int) -> tuple[int, ...] | None:
+    """Input columns of one channel (``w_inf`` / ``w2``): None, or distinct ints in [0, nw).
+
+    Returns the columns as a tuple of int (None stays None: all of w).
+
+    Raises
+    ------
+    ValueError
+        Naming the argument and the allowed range.
+
+    Examples
+    --------
+    >>> check_columns("w2", [1], 2)
+    (1,)
+    >>> check_columns("w2", [2], 2)
+    Traceback (most recent call last):
+    ...
+    ValueError: w2 = [2] is out of range: allowed a non-empty sequence of distinct integers in [0, 2) (columns of w)
+    """
+    if cols is None:
+        return None
+    if isinstance(cols, (str, bytes)) or not hasattr(cols, "__iter__"):
+        raise ValueError(f"{name} = {cols!r}: expected a sequence of column indices of w")
+    out = tuple(cols)
+    if (not out or len(set(out)) != len(out) or any(
+            isinstance(c, (bool, np.bool_)) or not isinstance(c, (int, np.integer))
+            or not 0 <= c < nw for c in out)):
+        raise ValueError(f"{name} = {cols!r} is out of range: allowed a non-empty sequence "
+                         f"of distinct integers in [0, {nw}) (columns of w)")
+    return tuple(int(c) for c in out)
 
 
 def check_real(name: str, value: Any, low: float, high: float) -> None:

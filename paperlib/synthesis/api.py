@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 
+from ..validate import check_columns as _check_columns
 from ..validate import check_int as _check_int
 from ..validate import check_positive as _check_positive
 from .engine import Synthesizer
@@ -124,13 +125,15 @@ def h2syn_lmi(P: Any, nmeas: int, ncon: int, h2_strictly_proper: bool = False, *
 def h2hinfsyn_lmi(P: Any, nmeas: int, ncon: int, nz2: int,
                   weights: tuple[float, float] = (0.5, 0.5), lyapunov_scale: float = 1.0,
                   hinf_max: float | None = None, h2_strictly_proper: bool = False, *,
+                  w_inf: Any = None, w2: Any = None,
                   options: SynthesisOptions | None = None,
                   synthesizer: Synthesizer | None = None, **overrides: Any) -> Design:
     """Mixed H2/H-inf synthesis (paper eq. 29/34 with eq. 33, or eq. 40-41).
 
     P has inputs [w; u] and outputs [z_inf; z_2; y] (MATLAB ``h2hinfsyn`` layout): the last
     ``nz2`` rows of z are the H2 channel, the others the H-inf channel, both driven by the same
-    w (eq. 22). Objective ``alpha1 gamma1^2 + alpha2 gamma2^2`` with ``weights = (alpha1,
+    w (eq. 22) unless ``w_inf`` / ``w2`` select separate input columns per channel (eq. 19-21:
+    H-inf from w_in, H2 from n). Objective ``alpha1 gamma1^2 + alpha2 gamma2^2`` with ``weights = (alpha1,
     alpha2)``, alpha1, alpha2 >= 0, alpha1 + alpha2 = 1 (eq. 34), over one Lyapunov matrix
     (``lyapunov_scale = 1``, eq. 33) or ``P2 = lyapunov_scale * P_inf`` (eq. 40-41). With
     ``hinf_max`` the constrained form of eq. (28): minimise gamma2 subject to
@@ -152,6 +155,13 @@ def h2hinfsyn_lmi(P: Any, nmeas: int, ncon: int, nz2: int,
         H-inf cap of the constrained form (> 0).
     h2_strictly_proper : bool
         As in :func:`h2syn_lmi`.
+    w_inf, w2 : sequence of int, optional
+        Columns of w (0-based, among the ``nw`` exogenous inputs) that drive the H-inf and
+        the H2 channel; None: all of w (the shared-w layout of eq. 22, the default). Each
+        channel's LMI then uses only those columns of B1, D11 and D21 (SGC 1997 handles
+        different inputs directly; the H2 Lyapunov LMI is implied by the H-inf one only when
+        the H2 columns are among the H-inf columns and alpha >= 1), and the verification
+        computes each achieved norm over the same columns.
 
     Returns
     -------
@@ -175,20 +185,22 @@ def h2hinfsyn_lmi(P: Any, nmeas: int, ncon: int, nz2: int,
     _check_int("nz2", nz2, 1, nz - 1)
     a1, a2 = _check_weights(weights)
     _check_positive("lyapunov_scale", lyapunov_scale)
+    nw = Pss.ninputs - ncon
+    cols = dict(w_inf=_check_columns("w_inf", w_inf, nw), w2=_check_columns("w2", w2, nw))
     owner = _owner(synthesizer)
     if hinf_max is not None:
         _check_positive("hinf_max", hinf_max)
         return _capped(owner, P, nmeas, ncon, nz, nz2, float(hinf_max), float(lyapunov_scale),
-                       h2_strictly_proper, opts)
+                       h2_strictly_proper, opts, cols)
     # a zero weight leaves its level variable free to drift to infinity inside the IPM:
     # keep a 1e-6 weight on it (changes the objective by a relative 1e-6 at most)
     spec = _Spec(nz_inf=nz - nz2, nz2=nz2, c_mu=max(a1, MIN_WEIGHT), c_nu=max(a2, MIN_WEIGHT),
-                 alpha=float(lyapunov_scale), h2_strictly_proper=h2_strictly_proper)
+                 alpha=float(lyapunov_scale), h2_strictly_proper=h2_strictly_proper, **cols)
     return owner.design(P, nmeas, ncon, spec, opts)
 
 
 def _capped(owner: Synthesizer, P, nmeas: int, ncon: int, nz: int, nz2: int, hinf_max: float,
-            alpha: float, strict: bool, opts: SynthesisOptions) -> Design:
+            alpha: float, strict: bool, opts: SynthesisOptions, cols: dict) -> Design:
     """Eq. (28): min gamma2 s.t. gamma1 <= hinf_max.
 
     The design without the cap (gamma1^2 weighted by MIN_WEIGHT) is tried first; if its
@@ -198,7 +210,7 @@ def _capped(owner: Synthesizer, P, nmeas: int, ncon: int, nz: int, nz2: int, hin
     constant spoiled the solver's scaling (gap 0.1, gamma2 bound 0.216 instead of 0.136).
     """
     free = _Spec(nz_inf=nz - nz2, nz2=nz2, c_mu=MIN_WEIGHT, c_nu=1.0, alpha=alpha,
-                 h2_strictly_proper=strict)
+                 h2_strictly_proper=strict, **cols)
     try:
         d = owner.design(P, nmeas, ncon, free, opts)
         if d.gamma1_bound <= hinf_max:

@@ -86,7 +86,7 @@ class Synthesizer:
                 f"its minimal realization ({P.nstates} states) keeps near-cancelling copies "
                 f"of its poles that fail the test; pass a StateSpace realization instead",
                 status="transfer_function_realization") from exc
-        nh_zero, d2_zero = _nh_zero(pl, spec)
+        nh_zero, d2_zero = _nh_zero(pl, spec, opts)
         base = _base_structure(pl, spec, opts, nh_zero, d2_zero)
         pspec = spec
         if opts.probe_lyapunov_scale is not None and spec.nz_inf and spec.nz2:
@@ -119,7 +119,7 @@ class Synthesizer:
             if cand.sol is None:
                 continue
             if d2_zero:
-                cand = dataclasses.replace(cand, sol=_exact_d2_zero(pl, spec.nz2, cand.sol))
+                cand = dataclasses.replace(cand, sol=_exact_d2_zero(pl, spec, cand.sol))
             try:
                 design = _finish(P, pl, spec, cand, opts, certificate, nh_zero)
             except (VerificationError, SolverError) as exc:
@@ -157,7 +157,7 @@ class Synthesizer:
         re-raises the solver failure).
         """
         rows = list(range(spec.nz_inf)) + list(range(P.noutputs - nmeas, P.noutputs))
-        hinf = _Spec(nz_inf=spec.nz_inf, nz2=0, c_mu=1.0, c_nu=0.0)
+        hinf = _Spec(nz_inf=spec.nz_inf, nz2=0, c_mu=1.0, c_nu=0.0, w_inf=spec.w_inf)
         try:
             best = self.design(P[rows, :], nmeas, ncon, hinf, opts)
         except SynthesisError:
@@ -222,7 +222,8 @@ def _finish(P, pl: _Plant, spec: _Spec, cand, opts: SynthesisOptions,
                                 f"{np.sqrt(spec.mu_max):.6g}", status="hinf_max_exceeded")
     ver = verify(P, K, nz_inf=spec.nz_inf or None, nz2=spec.nz2 or None, gamma1_bound=g1b,
                  gamma2_bound=g2b, rtol=opts.verify_rtol,
-                 h2_strictly_proper=spec.h2_strictly_proper)
+                 h2_strictly_proper=spec.h2_strictly_proper,
+                 w_inf=spec.w_inf if spec.nz_inf else None, w2=spec.w2 if spec.nz2 else None)
     ver.raise_if_failed()
     info = SynthesisInfo(
         scaling=pl.scaling, certificate=certificate, nh_fixed_zero=nh_zero,

@@ -35,6 +35,24 @@ class _Structure:
     conditioning: bool   # second stage
     radius: bool         # bounded decision vector
     h2_lmi: bool = True  # False when implied by the H-inf LMI (alpha >= 1, same w)
+    w_inf: tuple[int, ...] | None = None   # input columns of the H-inf channel (None: all)
+    w2: tuple[int, ...] | None = None      # input columns of the H2 channel (None: all)
+
+    def select(self, channel: str) -> np.ndarray | None:
+        """Constant selection matrix E (nw x k) of the channel's input columns, or None (all).
+
+        Separate exogenous inputs per channel (eq. 19-21): a channel's LMI sees
+        ``B1 E``, ``D11 E``, ``D21 E`` only (parameter times constant: DPP is kept).
+        """
+        cols = self.w_inf if channel == "inf" else self.w2
+        if cols is None:
+            return None
+        return np.eye(self.nw)[:, list(cols)]
+
+    def width(self, channel: str) -> int:
+        """Number of input columns of the channel."""
+        cols = self.w_inf if channel == "inf" else self.w2
+        return self.nw if cols is None else len(cols)
 
     @property
     def eliminate_kh(self) -> bool:
@@ -137,8 +155,10 @@ class _Problem:
     def _inf_blocks(self, r: dict):
         """(G1, G2, W) of the H-inf LMI [[He, Bb, Cb^T], [Bb^T, -I, Db^T], [Cb, Db, -mu I]]."""
         Cb1, Cb2, Db = self._channel("inf")
-        W = _hinf_w(self.s.nw, Db, self.v["mu"])
-        return cp.hstack([r["Bb1"], Cb1.T]), cp.hstack([r["Bb2"], Cb2.T]), W
+        E = self.s.select("inf")
+        W = _hinf_w(self.s.width("inf"), _cols(Db, E), self.v["mu"])
+        return (cp.hstack([_cols(r["Bb1"], E), Cb1.T]), cp.hstack([_cols(r["Bb2"], E), Cb2.T]),
+                W)
 
     def _constraints(self) -> list:
         p, v, s = self.p, self.v, self.s
@@ -162,10 +182,12 @@ class _Problem:
             G2 = cp.bmat([[Xb, cp.vstack([Cb1.T, Cb2.T])], [cp.hstack([Cb1, Cb2]), v["Qt"]]])
             cons += [_sym(G2) >> eps * np.eye(2 * n + s.nz2),
                      p["alpha"] * cp.trace(v["Qt"]) <= v["nu"]]
+            E2 = s.select("2")
             if s.h2_lmi:
-                cons += self._lyapunov_lmis(r, r["Bb1"], r["Bb2"], -p["alpha"] * np.eye(nw))
+                cons += self._lyapunov_lmis(r, _cols(r["Bb1"], E2), _cols(r["Bb2"], E2),
+                                            -p["alpha"] * np.eye(s.width("2")))
             if s.d2_zero:
-                cons.append(Db2 == 0)
+                cons.append(_cols(Db2, E2) == 0)
         if s.mu_cap:
             cons.append(v["mu"] <= p["mu_max"])
         if s.conditioning:
@@ -199,6 +221,11 @@ class _Problem:
         eliminated LMIs hold; so the full LMI holds with this Kh.
         """
         return _central_kh(self.kh_blocks, np.asarray(self.kh_offset.value, dtype=float))
+
+
+def _cols(M, E: np.ndarray | None):
+    """``M E`` (the channel's input columns of M), or M itself when E is None."""
+    return M if E is None else M @ E
 
 
 def _level_cost(p: dict, v: dict, prefix: str):
@@ -284,11 +311,15 @@ class _FixedXProblem:
         out = []
         Bb2 = p["XB1"] + v["Lh"] @ p["D21"]
         if s.nz_inf:
-            W = _hinf_w(s.nw, p["Db_inf"], v["mu"])
+            E = s.select("inf")
+            W = _hinf_w(s.width("inf"), _cols(p["Db_inf"], E), v["mu"])
             Cb1 = p["C1_inf"] @ v["Y"] + p["D12_inf"] @ v["Mh"]
-            out.append((cp.hstack([p["Bb1"], Cb1.T]), cp.hstack([Bb2, p["Cb2_inf"].T]), W))
+            out.append((cp.hstack([_cols(p["Bb1"], E), Cb1.T]),
+                        cp.hstack([_cols(Bb2, E), p["Cb2_inf"].T]), W))
         if s.nz2 and s.h2_lmi:
-            out.append((p["Bb1"], Bb2, -p["alpha"] * np.eye(s.nw)))
+            E2 = s.select("2")
+            out.append((_cols(p["Bb1"], E2), _cols(Bb2, E2),
+                        -p["alpha"] * np.eye(s.width("2"))))
         return out
 
     def _constraints(self) -> list:
@@ -365,14 +396,27 @@ def _plant_values(pl: _Plant, spec: _Spec) -> dict[str, np.ndarray]:
     return vals
 
 
-def _nh_zero(pl: _Plant, spec: _Spec) -> tuple[bool, bool]:
-    """Decide how D_cl = 0 on the H2 channel is imposed: (Nh fixed to 0, equality needed)."""
+def _nh_zero(pl: _Plant, spec: _Spec, opts: SynthesisOptions) -> tuple[bool, bool]:
+    """Decide how D_cl = 0 on the H2 channel is imposed: (Nh fixed to 0, equality needed).
+
+    With ``opts.strictly_proper`` Nh (= D_K) is fixed to 0 in every case; D_2c = 0 is then
+    D11_2 = 0 on the H2 columns, which the plant must satisfy.
+    """
+    nz = pl.C1.shape[0]
+    cols = list(spec.columns("2", pl.D21.shape[1]))
+    D11 = pl.D11[nz - spec.nz2:][:, cols]
+    if opts.strictly_proper:
+        if spec.nz2 and not spec.h2_strictly_proper and np.any(np.abs(D11) > 0):
+            raise InfeasibleError("the H2 channel has a feedthrough D11 that a strictly proper "
+                                  "controller (D_K = 0) cannot cancel: its H2 norm is infinite "
+                                  "(use h2_strictly_proper=True for Lemma 1 without D_2c = 0)",
+                                  status="h2_infinite")
+        return True, False
     if not spec.nz2 or spec.h2_strictly_proper:
         return False, False
-    nz = pl.C1.shape[0]
-    D11, D12 = pl.D11[nz - spec.nz2:], pl.D12[nz - spec.nz2:]
+    D12, D21 = pl.D12[nz - spec.nz2:], pl.D21[:, cols]
     full_col = np.linalg.matrix_rank(D12) == D12.shape[1] if D12.size else False
-    full_row = np.linalg.matrix_rank(pl.D21) == pl.D21.shape[0] if pl.D21.size else False
+    full_row = np.linalg.matrix_rank(D21) == D21.shape[0] if D21.size else False
     if full_col and full_row:
         if np.any(np.abs(D11) > 0):
             raise InfeasibleError("the H2 channel has a feedthrough D11 that no controller can "
@@ -410,8 +454,11 @@ def _base_structure(pl: _Plant, spec: _Spec, opts: SynthesisOptions, nh_zero: bo
     """Fields of :class:`_Structure` shared by the probe, optimisation and conditioning."""
     n, nw, nu, _, ny = pl.dims
     # [[He, Bb], [Bb', -alpha I]] < 0 is a principal block of the H-inf LMI when alpha >= 1
-    h2_lmi = not (spec.nz_inf and spec.nz2 and spec.alpha >= 1.0)
+    # and the H2 channel's input columns are among the H-inf channel's
+    nested = set(spec.columns("2", nw)) <= set(spec.columns("inf", nw))
+    h2_lmi = not (spec.nz_inf and spec.nz2 and spec.alpha >= 1.0 and nested)
     return dict(n=n, nw=nw, nu=nu, ny=ny, nz_inf=spec.nz_inf, nz2=spec.nz2, nh_zero=nh_zero,
                 d2_zero=d2_zero, mu_cap=spec.mu_max is not None,
-                radius=opts.variable_radius is not None, h2_lmi=h2_lmi)
+                radius=opts.variable_radius is not None, h2_lmi=h2_lmi,
+                w_inf=spec.w_inf if spec.nz_inf else None, w2=spec.w2 if spec.nz2 else None)
 

@@ -52,7 +52,7 @@ RETRY_TOLERANCES = (1e-6, 1e-5)   # looser Clarabel tolerances tried after a fai
 RETRY_REGULARIZATION = (1e-6,)    # larger static regularization tried after a failed solve
 PROBE_TOL = 1e-5                  # tolerance of the scaling probe (only X, Y, levels are used)
 PROBE_OPTIONS = ("solver_tol", "margin", "static_regularization", "max_iter",
-                 "variable_radius")   # the options a probe solve depends on (its cache key)
+                 "variable_radius", "strictly_proper")   # the options a probe solve depends on (its cache key)
 
 AXIS_RTOL = 1e-9   # |Re s| <= AXIS_RTOL * max|s|: a pole named in a solver failure as undamped
 CAP_RTOL = 1e-6   # relative excess of the gamma1 bound over hinf_max that is accepted
@@ -143,6 +143,13 @@ class SynthesisOptions:
     accept_inaccurate : bool
         Accept Clarabel's reduced-accuracy ("optimal_inaccurate") answers. Off by default;
         the design is verified either way.
+    strictly_proper : bool
+        Restrict the controller to be strictly proper, D_K = 0 (eq. 24 without the direct
+        term). In the change of variables D_K = Nh when D22 = 0 (:mod:`.reconstruct`), so
+        every stage (probe, optimisation, both conditioning forms) drops Nh as a variable and
+        the reconstruction returns D_K = 0 exactly. With an H2 channel whose D_2c = 0 is
+        imposed (Lemma 1, eq. 31), that condition becomes D11_2 = 0 on the H2 columns; a
+        plant violating it raises InfeasibleError (status "h2_infinite"). Off by default.
     """
 
     solver_tol: float = 1e-8
@@ -164,6 +171,7 @@ class SynthesisOptions:
     probe_lyapunov_scale: float | None = None
     verify_rtol: float = 1e-3
     accept_inaccurate: bool = False
+    strictly_proper: bool = False
 
     def __post_init__(self) -> None:
         _check_positive("solver_tol", self.solver_tol, upper=1.0)
@@ -184,6 +192,9 @@ class SynthesisOptions:
             _check_positive("variable_radius", self.variable_radius)
         if self.probe_lyapunov_scale is not None:
             _check_positive("probe_lyapunov_scale", self.probe_lyapunov_scale)
+        if not isinstance(self.strictly_proper, (bool, np.bool_)):
+            raise ValueError(f"strictly_proper = {self.strictly_proper!r} is not allowed: "
+                             "expected True or False")
         if not isinstance(self.max_iter, (int, np.integer)) or self.max_iter < 1:
             raise ValueError(f"max_iter = {self.max_iter!r} is out of range: allowed integer >= 1")
 

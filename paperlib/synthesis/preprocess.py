@@ -35,6 +35,13 @@ class _Spec:
     alpha: float = 1.0
     mu_max: float | None = None
     h2_strictly_proper: bool = False
+    w_inf: tuple[int, ...] | None = None   # input columns of the H-inf channel (None: all of w)
+    w2: tuple[int, ...] | None = None      # input columns of the H2 channel (None: all of w)
+
+    def columns(self, channel: str, nw: int) -> tuple[int, ...]:
+        """Input columns of ``channel`` ("inf" or "2"), every column of w when not given."""
+        cols = self.w_inf if channel == "inf" else self.w2
+        return tuple(range(nw)) if cols is None else cols
 
     @property
     def objective(self) -> str:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import SolverError
-from .preprocess import _Plant
+from .preprocess import _Plant, _Spec
 
 
 def _reconstruct(pl: _Plant, sol: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
@@ -45,17 +45,19 @@ def _unscale_controller(pl: _Plant, Ak, Bk, Ck, Dk) -> tuple[np.ndarray, ...]:
 
 
 
-def _exact_d2_zero(pl: _Plant, nz2: int, sol: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+def _exact_d2_zero(pl: _Plant, spec: _Spec, sol: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """``sol`` with Nh moved to the nearest point of D11_2 + D12_2 Nh D21 = 0 (least squares).
 
     The equality is solved by the LMI stage only to the solver's tolerance; the residue
     (about 1e-9) is a genuine feedthrough of the H2 channel, whose H2 norm is then infinite
     (verification rejected designs on COMPleib's AC7, AC9 and TMD for it). The correction
     ``dN = -pinv(D12_2) R pinv(D21)`` is of the residue's size, so the LMI's certificate is
-    unaffected beyond the verification tolerance.
+    unaffected beyond the verification tolerance. Only the H2 channel's input columns
+    (``spec.w2``) enter.
     """
-    nz = pl.C1.shape[0]
-    D11, D12 = pl.D11[nz - nz2:], pl.D12[nz - nz2:]
+    nz, nz2 = pl.C1.shape[0], spec.nz2
+    cols = list(spec.columns("2", pl.D21.shape[1]))
+    D11, D12, D21 = pl.D11[nz - nz2:][:, cols], pl.D12[nz - nz2:], pl.D21[:, cols]
     Nh = sol["Nh"]
-    R = D11 + D12 @ Nh @ pl.D21
-    return dict(sol, Nh=Nh - np.linalg.pinv(D12) @ R @ np.linalg.pinv(pl.D21))
+    R = D11 + D12 @ Nh @ D21
+    return dict(sol, Nh=Nh - np.linalg.pinv(D12) @ R @ np.linalg.pinv(D21))
