@@ -67,11 +67,18 @@ Z_INF: tuple[str, ...] = ("z_s", "z_u", "z_T")
 #: Output labels of the H2 channel z_2 (eq. 23): duplicates of z_s, z_u.
 Z_2: tuple[str, ...] = ("z2_s", "z2_u")
 
+#: Controller feedthrough modes (:attr:`Reading.controller_feedthrough`).
+FEEDTHROUGH_MODES: tuple[str, ...] = ("free", "zero_with_h2", "zero")
+#: Channel input layouts (:attr:`Reading.channel_inputs`).
+CHANNEL_LAYOUTS: tuple[str, ...] = ("shared", "separate")
+
 _CHOICES: dict[str, tuple] = {
     "char_eq": FORMS,
     "z_s_error": ("measured", "true"),
     "measure": ("tip", "tip_and_base"),
     "gammas_are": ("bounds", "achieved"),
+    "controller_feedthrough": FEEDTHROUGH_MODES,
+    "channel_inputs": CHANNEL_LAYOUTS,
 }
 
 #: Relative tolerance of the balanced-realization check in :func:`balanced_weight`.
@@ -150,6 +157,26 @@ LEDGER: tuple[Assumption, ...] = (
                "0.5", "Section-6 value."),
     Assumption("W_u_gain", "Sec. 6: 'W_u(s) = 0.001'", "float > 0", "0.001",
                "Section-6 value."),
+    Assumption("sigma_n", "Sec. 3: 'the sensor noise n is a realization of a unit variance "
+               "white noise process'; Fig. 2 adds n to the measured output with no scale",
+               "float > 0", "1.0",
+               "n enters as sigma_n n; unit variance is stated, the sensor's units are not "
+               "(1 m of noise on a 1 m set point). With the measured error, n -> z_s has the "
+               "feedthrough -W_s(inf) sigma_n, so gamma1 >= W_s(inf) sigma_n in a channel "
+               "that sees n."),
+    Assumption("controller_feedthrough", "Eq. (24): K with D_k; Lemma 1 (eq. 31): "
+               "'D_2c = 0'; ref. [8] (LMI Control Toolbox) solved the mixed problem",
+               "'free' | 'zero_with_h2' | 'zero'", "'free'",
+               "The paper prints D_k, so it is free. 'zero_with_h2': D_k = 0 in the designs "
+               "with an H2 channel (H2 alone, mixed, scaled), as a toolbox run imposing "
+               "D_2c = 0 does once z_u = W_u u is in z_2 (n -> z_u is -W_u D_k); "
+               "'zero': strictly proper in every design."),
+    Assumption("channel_inputs", "Eq. (19)-(20): H-inf 'from input disturbance w_in'; "
+               "eq. (21): H2 'from the sensor noise n'; eq. (22): one w for z_1 and z_2",
+               "'shared' | 'separate'", "'shared'",
+               "Eq. (22) and the text after eq. (24) ('H-inf robust stability from w to z_1 "
+               "and the H2 performance from w to z_2') share w; 'separate' takes eq. (19)-(21) "
+               "literally: the H-inf channel from w_in (and d_out), the H2 channel from n."),
 )
 
 
@@ -226,6 +253,21 @@ class Reading:
     W_s_gain, W_T_gain, W_u_gain : float
         Gains of ``W_s`` (0.09), ``W_T`` (high-frequency gain 0.5) and ``W_u`` (0.001), sec. 6;
         > 0.
+    sigma_n : float
+        Sensor-noise intensity, > 0 [m]: n enters the measured tip position as
+        ``sigma_n n`` with n unit-variance white noise (sec. 3). With the measured error the
+        map n -> z_s has the feedthrough ``-W_s(inf) sigma_n``, a floor
+        ``gamma1 >= W_s(inf) sigma_n`` of any H-inf channel that sees n. Default 1.0.
+    controller_feedthrough : {"free", "zero_with_h2", "zero"}
+        Controller feedthrough D_k (eq. 24): free; 0 in the designs with an H2 channel (H2
+        alone, mixed, scaled Lyapunov: what a solver imposing Lemma 1's ``D_2c = 0`` with
+        ``z_u = W_u u`` in z_2 forces); 0 in every design. See :meth:`dk_zero`.
+        Default "free".
+    channel_inputs : {"shared", "separate"}
+        Both channels driven by the same w (eq. 22, default), or separately as eq. (19)-(21)
+        say: the H-inf channel by w_in (and d_out if present), the H2 channel by n
+        (:meth:`GeneralizedPlant.channel_columns`). "separate" needs both w_in and n in
+        ``inputs``.
 
     Raises
     ------
@@ -246,6 +288,9 @@ class Reading:
     W_s_gain: float = 0.09
     W_T_gain: float = 0.5
     W_u_gain: float = 0.001
+    sigma_n: float = 1.0
+    controller_feedthrough: str = "free"
+    channel_inputs: str = "shared"
 
     def __post_init__(self) -> None:
         put = functools.partial(object.__setattr__, self)
@@ -273,11 +318,28 @@ class Reading:
             raise _bad("h2_strictly_proper", self.h2_strictly_proper, "None, True or False")
         if self.h2_strictly_proper is not None:
             put("h2_strictly_proper", bool(self.h2_strictly_proper))
-        for name in ("W_s_gain", "W_T_gain", "W_u_gain"):
+        for name in ("W_s_gain", "W_T_gain", "W_u_gain", "sigma_n"):
             put(name, _real(name, getattr(self, name), "a finite real number > 0",
                             lambda v: v > 0.0))
+        if self.channel_inputs == "separate" and not {"w_in", "n"} <= set(self.inputs):
+            raise _bad("channel_inputs", self.channel_inputs,
+                       "'shared' unless inputs contain both 'w_in' (H-inf channel, eq. 19-20) "
+                       "and 'n' (H2 channel, eq. 21)")
 
     # -- derived -------------------------------------------------------------------------
+    def dk_zero(self, has_h2: bool) -> bool:
+        """Whether a design of this reading is strictly proper (D_k = 0).
+
+        ``has_h2``: the design has an H2 channel (H2 alone, mixed, scaled Lyapunov).
+
+        Examples
+        --------
+        >>> Reading(controller_feedthrough="zero_with_h2").dk_zero(has_h2=False)
+        False
+        """
+        mode = self.controller_feedthrough
+        return mode == "zero" or (mode == "zero_with_h2" and has_h2)
+
     @property
     def beam_params(self) -> BeamParams:
         """Table-1 beam with this reading's tip mass and damping."""
@@ -452,11 +514,44 @@ class GeneralizedPlant:
                      inputs=list(self.w), outputs=z, name=f"{which}_cl")
 
     @property
+    def channel_columns(self) -> tuple[tuple[int, ...] | None, tuple[int, ...] | None]:
+        """(w_inf, w2): columns of w driving the H-inf and the H2 channel; (None, None) = all.
+
+        For ``channel_inputs="separate"`` (eq. 19-21): the H2 channel is driven by n, the
+        H-inf channel by every other input (w_in, d_out); noise added by
+        :func:`regularized` drives both.
+        """
+        if self.reading.channel_inputs == "shared":
+            return None, None
+        w = self.w
+        w2 = tuple(i for i, s in enumerate(w) if s != "w_in" and s != "d_out")
+        w_inf = tuple(i for i, s in enumerate(w) if s != "n")
+        return w_inf, w2
+
+    def channel_plant(self, which: str) -> ct.StateSpace:
+        """``P_hinf`` or ``P_h2`` restricted to its channel's inputs (then u).
+
+        With shared inputs this is the plant itself; with separate inputs the single-objective
+        designs (eq. 25, 26) see only their channel's w (eq. 19-21).
+        """
+        if which not in ("P_hinf", "P_h2"):
+            raise ValueError(f"which = {which!r} is not allowed: expected 'P_hinf' or 'P_h2'")
+        plant = getattr(self, which)
+        cols = self.channel_columns[0 if which == "P_hinf" else 1]
+        if cols is None:
+            return plant
+        keep = list(cols) + list(range(self.nw, self.nw + self.ncon))
+        return plant[list(range(plant.noutputs)), keep]
+
+    @property
     def h2_feedthrough(self) -> bool:
-        """True iff ``D11_2 + D12_2 Dk D21 != 0`` for every ``Dk`` (see Reading.h2_feedthrough)."""
+        """True iff ``D11_2 + D12_2 Dk D21 != 0`` for every ``Dk`` (see Reading.h2_feedthrough),
+        on the H2 channel's input columns."""
         blk = self.partition()
         rows = slice(self.nz_inf, self.nz_inf + self.nz2)
-        D11, D12, D21 = blk["D11"][rows], blk["D12"][rows], blk["D21"]
+        cols = self.channel_columns[1]
+        cols = slice(None) if cols is None else list(cols)
+        D11, D12, D21 = blk["D11"][rows][:, cols], blk["D12"][rows], blk["D21"][:, cols]
         reach = D12 @ np.linalg.pinv(D12) @ D11 @ np.linalg.pinv(D21) @ D21
         scale = max(1.0, float(np.max(np.abs(D11))))
         return bool(np.max(np.abs(D11 - reach)) > 1e-12 * scale)
@@ -485,7 +580,7 @@ def _build(reading: Reading, beam: ct.StateSpace, reg_noise: float = 0.0,
     # exogenous inputs enter through static scalings: c for the paper's w, reg_noise for the
     # regularisation noise (names "<w>_c" inside the interconnection)
     for name in w_all:
-        gain = reg_noise if name in added else c
+        gain = reg_noise if name in added else (c * reading.sigma_n if name == "n" else c)
         blocks.append(ct.ss([], [], [], [[gain]], inputs=name, outputs=f"{name}_c",
                             name=f"scale_{name}"))
     W = _weights(reading, "e" if measured else "e_true")

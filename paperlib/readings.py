@@ -158,20 +158,25 @@ def evaluate_reading(reading: Reading, options: syn.SynthesisOptions | Mapping |
     opts["synthesizer"] = owner
     gp = generalized_plant(reading)
     strict = gp.h2_strictly_proper
+    w_inf, w2 = gp.channel_columns
     bound: dict[str, float | None] = {}
     achieved: dict[str, float | None] = {}
     errors: dict[str, str] = {}
     for design in which:
+        # D_k = 0 where the reading says so (Reading.controller_feedthrough)
+        dk = dict(opts, strictly_proper=reading.dk_zero(has_h2=design != "hinf_alone"))
         try:
             if design == "hinf_alone":
-                d = syn.hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon, **opts)
+                d = syn.hinfsyn_lmi(gp.channel_plant("P_hinf"), gp.nmeas, gp.ncon, **dk)
                 bound["hinf_alone.gamma1"], achieved["hinf_alone.gamma1"] = d.gamma1_bound, d.gamma1
             elif design == "h2_alone":
-                d = syn.h2syn_lmi(gp.P_h2, gp.nmeas, gp.ncon, h2_strictly_proper=strict, **opts)
+                d = syn.h2syn_lmi(gp.channel_plant("P_h2"), gp.nmeas, gp.ncon,
+                                  h2_strictly_proper=strict, **dk)
                 bound["h2_alone.gamma2"], achieved["h2_alone.gamma2"] = d.gamma2_bound, d.gamma2
             else:
                 d = syn.h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, gp.nz2, weights=MIXED_WEIGHTS,
-                                      lyapunov_scale=1.0, h2_strictly_proper=strict, **opts)
+                                      lyapunov_scale=1.0, h2_strictly_proper=strict,
+                                      w_inf=w_inf, w2=w2, **dk)
                 for src, dst in ((d.gamma1_bound, bound), (d.gamma1, achieved)):
                     dst["mixed.gamma1"] = src
                 for src, dst in ((d.gamma2_bound, bound), (d.gamma2, achieved)):

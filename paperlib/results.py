@@ -22,11 +22,13 @@ the honest precision of this engine, not a formatting choice.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import fcntl
 import json
 import math
 import os
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -313,6 +315,94 @@ def record_finding(name: str, value: float, spread: float, notebook: str = "",
     _merge(path, lambda data: data.setdefault("findings", {}).__setitem__(name, row))
 
 
+@dataclass(frozen=True)
+class Claim:
+    """One claim of section 6 and how far this repository reproduces it.
+
+    Attributes
+    ----------
+    claim : str
+        The claim, in the paper's words or numbers.
+    verdict : str
+        One of :data:`VERDICTS`.
+    evidence : str
+        Where the evidence is (notebook cell or figure) and what it shows, in words.
+    """
+
+    claim: str
+    verdict: str
+    evidence: str
+
+    def __post_init__(self) -> None:
+        if self.verdict not in VERDICTS:
+            raise ValueError(f"verdict = {self.verdict!r} is not allowed: expected one of "
+                             f"{VERDICTS}")
+
+
+#: The classification of a claim (issue 12).
+VERDICTS: tuple[str, ...] = ("reproduced", "reproduced under the calibrated reading",
+                             "not reproduced")
+
+
+def record_calibrated(structure: str, reading: dict[str, Any],
+                      bound: dict[str, float | None], achieved: dict[str, float | None],
+                      deviations: dict[str, float | None], ratios: dict[str, float | None],
+                      claims: list[Claim], notebook: str = "",
+                      path: Path | None = None) -> None:
+    """Store the calibrated reading of notebook 07 (``calibrated`` block of the record).
+
+    Parameters
+    ----------
+    structure : str
+        Name of the fitted structure (e.g. "D_k = 0 with an H2 channel").
+    reading : dict
+        ``Reading.describe()`` of the fitted reading (its scales are search-lattice values,
+        stored as they are).
+    bound, achieved : dict
+        Quantity name (:data:`TABLE_QUANTITIES`) -> LMI bound / achieved norm at the fit;
+        stored with :func:`digits` of each quantity.
+    deviations : dict
+        Quantity name -> the fit's relative deviation (scaled.alpha: the flat-band deviation
+        of :class:`paperlib.calibration.AlphaResult`), two digits.
+    ratios : dict
+        "gamma1", "gamma2" -> mixed over single-objective levels at the fit (3 digits).
+    claims : list of Claim
+        Every claim of section 6, classified.
+    notebook : str
+        Notebook that computed it.
+    path : pathlib.Path, optional
+        File to merge into; default :func:`results_path`.
+
+    Raises
+    ------
+    KeyError
+        A quantity name unknown to :mod:`paperlib.reference`.
+    ValueError
+        A missing or non-finite value (nothing is written).
+
+    Examples
+    --------
+    >>> record_calibrated("D_k free", {}, {}, {}, {}, {}, [])   # doctest: +SKIP
+    """
+    rows = {}
+    for name in TABLE_QUANTITIES:
+        b, a, d = bound.get(name), achieved.get(name), deviations.get(name)
+        if b is None or d is None:
+            raise ValueError(f"the calibrated record needs {name} (bound and deviation)")
+        rows[name] = {"paper": get(name).value, "ours": _round(b, name),
+                      "bound": _round(b, name), "achieved": _round(a, name),
+                      "digits": digits(name),
+                      "deviation": float(f"{float(d):.{DEVIATION_DIGITS - 1}e}")}
+    for k, v in ratios.items():
+        if v is None or not math.isfinite(v):
+            raise ValueError(f"ratio {k} = {v!r} cannot be stored")
+    block = {"structure": structure, "reading": reading, "quantities": rows,
+             "ratios": {k: float(f"{v:.2e}") for k, v in ratios.items()},
+             "claims": [dataclasses.asdict(c) for c in claims], "notebook": notebook}
+    path = results_path() if path is None else path
+    _merge(path, lambda data: data.__setitem__("calibrated", block))
+
+
 def record_reading(reading: dict[str, Any], path: Path | None = None) -> None:
     """Store the default reading's options (``Reading.describe()``) in this run's record."""
     path = results_path() if path is None else path
@@ -343,25 +433,87 @@ def markdown_table(data: dict[str, Any] | None = None) -> str:
     """
     data = load() if data is None else data
     q = data.get("quantities", {})
+    cal = data.get("calibrated")
     names = list(TABLE_QUANTITIES) + sorted(n for n in q if n not in TABLE_QUANTITIES)
 
     def f(x: float | None, name: str) -> str:
         return "-" if x is None else f"{float(x):.{digits(name)}g}"
 
-    lines = ["| quantity | paper | ours | bound | achieved | relative deviation |",
-             "|---|---|---|---|---|---|"]
+    head = "| quantity | paper | ours | bound | achieved | relative deviation |"
+    rule = "|---|---|---|---|---|---|"
+    if cal is not None:
+        head += " calibrated | calibrated deviation |"
+        rule += "---|---|"
+    lines = [head, rule]
     for name in names:
         paper = get(name).value
         row = q.get(name)
+        extra = ""
+        if cal is not None:
+            c = cal["quantities"].get(name)
+            extra = " - | - |" if c is None else f" {f(c['ours'], name)} | {c['deviation']:+.2f} |"
         if row is None or row.get("ours") is None:
-            lines.append(f"| {name} | {paper:.3g} | not computed | - | - | - |")
+            lines.append(f"| {name} | {paper:.3g} | not computed | - | - | - |{extra}")
             continue
         dev = row.get("deviation")
         dev = deviation(name, row["ours"]) if dev is None else dev
         lines.append(f"| {name} | {paper:.3g} | {f(row['ours'], name)} | "
                      f"{f(row.get('bound'), name)} | {f(row.get('achieved'), name)} | "
-                     f"{dev:+.2f} |")
-    return "\n".join(lines) + "\n"
+                     f"{dev:+.2f} |{extra}")
+    out = "\n".join(lines) + "\n"
+    if cal is not None:
+        out += "\n" + calibrated_text(data)
+    return out
+
+
+def _ratio_range(rows: dict[str, Any], names: tuple[str, ...]) -> tuple[float, float]:
+    """Smallest and largest ours / paper over ``names`` (absent or alpha rows skipped)."""
+    r = [rows[n]["ours"] / rows[n]["paper"] for n in names
+         if n in rows and rows[n].get("ours") is not None and n != "scaled.alpha"]
+    return min(r), max(r)
+
+
+def calibrated_text(data: dict[str, Any]) -> str:
+    """The verdict under the table and the claims table, from the ``calibrated`` block.
+
+    Three sentences generated from the record (so they never disagree with it): how many
+    quantities each reading reproduces within the paper's printed digits, the signed ratios
+    ours/paper of the default and the calibrated reading, the closest reading and the
+    mixed/single ratios it reaches; then one table row per claim of section 6.
+    Ends with a newline.
+    """
+    cal = data["calibrated"]
+    rows_c = cal["quantities"]
+    rows_d = data.get("quantities", {})
+    names = tuple(n for n in TABLE_QUANTITIES if n != "scaled.alpha")
+    def hit(rows: dict[str, Any]) -> int:
+        return sum(1 for n in names if n in rows and rows[n].get("ours") is not None
+                   and get(n).agrees(rows[n]["ours"]))
+    lo_c, hi_c = _ratio_range(rows_c, names)
+    r = cal["reading"]
+    scales = ", ".join(f"{k} = {r[k]:g}" for k in ("W_u_gain", "sigma_n", "W_s_gain", "m")
+                       if k in r)
+    worst = max(abs(rows_c[n]["deviation"]) for n in TABLE_QUANTITIES)
+    text = []
+    if all(n in rows_d for n in names):
+        lo_d, hi_d = _ratio_range(rows_d, names)
+        text.append(f"Under the printed scales (default reading) {hit(rows_d)} of the 8 "
+                    f"section-6 levels and indices are reproduced within the paper's printed "
+                    f"digits; ours/paper lies between {lo_d:.2f} and {hi_d:.2f}.")
+    text.append(f"The closest reading found by the calibration of notebook 07 is "
+                f"'{cal['structure']}' with {scales}: ours/paper between {lo_c:.2f} and "
+                f"{hi_c:.2f} (worst relative deviation {worst:.2f}; {hit(rows_c)} of 8 within "
+                f"the printed digits).")
+    text.append(f"Its mixed/single ratios are {cal['ratios']['gamma1']:.2f} (gamma1) and "
+                f"{cal['ratios']['gamma2']:.2f} (gamma2) against the paper's "
+                f"{get('mixed.gamma1').value / get('hinf_alone.gamma1').value:.2f} and "
+                f"{get('mixed.gamma2').value / get('h2_alone.gamma2').value:.2f}.")
+    out = " ".join(text) + "\n"
+    if cal.get("claims"):
+        out += "\n| claim of section 6 | verdict | evidence |\n|---|---|---|\n"
+        out += "".join(f"| {c['claim']} | {c['verdict']} | {c['evidence']} |\n"
+                       for c in cal["claims"])
+    return out
 
 
 README_START = "<!-- paper-vs-ours:start -->"

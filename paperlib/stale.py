@@ -132,6 +132,42 @@ def _results_problems(committed: Path, run: Path) -> list[str]:
                 problems.append(f"{name}.{field}: committed {a!r}, run {b!r} (allowed {rtol:g})")
     problems.extend(_findings_problems(json.loads(committed.read_text()).get("findings", {}),
                                        json.loads(run.read_text()).get("findings", {})))
+    problems.extend(_calibrated_problems(json.loads(committed.read_text()).get("calibrated"),
+                                         json.loads(run.read_text()).get("calibrated")))
+    return problems
+
+
+def _calibrated_problems(old: Mapping | None, new: Mapping | None) -> list[str]:
+    """The calibrated block (notebook 07): the fitted structure and scales must be equal (they
+    are search-lattice values), its quantities within ten times their spread."""
+    if old is None and new is None:
+        return []
+    if old is None or new is None:
+        return [f"calibrated block only in the {'run' if new is not None else 'committed record'}"]
+    problems = []
+    if old.get("structure") != new.get("structure"):
+        problems.append(f"calibrated.structure: committed {old.get('structure')!r}, run "
+                        f"{new.get('structure')!r}")
+    keys = sorted(set(old.get("reading", {})) | set(new.get("reading", {})))
+    for k in keys:
+        a, b = old.get("reading", {}).get(k), new.get("reading", {}).get(k)
+        if a != b:
+            problems.append(f"calibrated.reading.{k}: committed {a!r}, run {b!r}")
+    oq, nq = old.get("quantities", {}), new.get("quantities", {})
+    for name in sorted(set(oq) | set(nq)):
+        if name not in oq or name not in nq:
+            problems.append(f"calibrated.{name} only in the "
+                            f"{'run' if name in nq else 'committed record'}")
+            continue
+        rtol = SPREAD_MARGIN * SPREAD.get(name, DEFAULT_SPREAD)
+        for field in ("ours", "bound", "achieved"):
+            a, b = oq[name].get(field), nq[name].get(field)
+            if not _close(a, b, max(abs(a or 0.0), abs(b or 0.0)) or 1.0, rtol):
+                problems.append(f"calibrated.{name}.{field}: committed {a!r}, run {b!r} "
+                                f"(allowed {rtol:g})")
+    if [c.get("verdict") for c in old.get("claims", [])] != \
+            [c.get("verdict") for c in new.get("claims", [])]:
+        problems.append("calibrated.claims: the verdicts differ")
     return problems
 
 

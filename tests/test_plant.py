@@ -123,6 +123,50 @@ def test_h2_feedthrough_default_and_true_error(default_gp):
     assert Reading(z_s_error="true", inputs=("w_in", "n", "d_out")).h2_feedthrough()
 
 
+# ----------------------------------------------------------------------------- issue 12 fields
+def test_sigma_n_scales_the_noise_column_only(default_gp):
+    """n enters as sigma_n n: the n column of P scales by sigma_n, every other column not;
+    the feedthrough n -> z_s is -W_s(inf) sigma_n (the H-inf floor gamma1 >= 0.09 sigma_n)."""
+    sig = 0.3
+    gp = generalized_plant(Reading(sigma_n=sig))
+    P1, Ps = default_gp.P, gp.P
+    for out in ("z_s", "y"):     # the open-loop P: n and w_in reach z_s and y only
+        close(resp(Ps, out, "n"), sig * resp(P1, out, "n"), rtol=1e-9, systems=(Ps, P1))
+        close(resp(Ps, out, "w_in"), resp(P1, out, "w_in"), rtol=1e-9, systems=(Ps, P1))
+    n = gp.w.index("n")
+    assert gp.partition()["D11"][0, n] == pytest.approx(-0.09 * sig, rel=1e-12)
+
+
+def test_separate_channel_columns_and_plants(default_gp):
+    """channel_inputs="separate": H-inf from w_in (and d_out), H2 from n (eq. 19-21)."""
+    assert default_gp.channel_columns == (None, None)
+    assert default_gp.channel_plant("P_h2") is default_gp.P_h2
+    gp = generalized_plant(Reading(channel_inputs="separate", inputs=("w_in", "n", "d_out")))
+    w_inf, w2 = gp.channel_columns
+    assert [gp.w[i] for i in w_inf] == ["w_in", "d_out"] and [gp.w[i] for i in w2] == ["n"]
+    Ph2 = gp.channel_plant("P_h2")
+    assert list(Ph2.input_labels) == ["n", "u"]
+    close(resp(Ph2, "z_s", "n"), resp(gp.P_h2, "z_s", "n"), rtol=1e-12, systems=(Ph2,))
+    Pinf = gp.channel_plant("P_hinf")
+    assert list(Pinf.input_labels) == ["w_in", "d_out", "u"]
+    # the H2 channel's feedthrough is judged on its own column n (-W_s(inf) on z_s)
+    assert gp.h2_feedthrough
+    sep_true = generalized_plant(Reading(channel_inputs="separate", z_s_error="true",
+                                         inputs=("w_in", "n", "d_out")))
+    assert not sep_true.h2_feedthrough      # d_out's feedthrough is in the H-inf channel only
+    assert generalized_plant(Reading(z_s_error="true", inputs=("w_in", "n", "d_out"))
+                             ).h2_feedthrough
+    with pytest.raises(ValueError, match="which"):
+        gp.channel_plant("P")
+
+
+def test_controller_feedthrough_modes():
+    free, mixed_only, zero = (Reading(controller_feedthrough=m) for m in
+                              ("free", "zero_with_h2", "zero"))
+    assert [r.dk_zero(False) for r in (free, mixed_only, zero)] == [False, False, True]
+    assert [r.dk_zero(True) for r in (free, mixed_only, zero)] == [False, True, True]
+
+
 # ----------------------------------------------------------------------------- realization
 @pytest.mark.parametrize("make", [wts.W_r, wts.W_s, wts.W_T, wts.W_f, wts.T_id])
 def test_balanced_weights_reproduce_frequency_response(make):
@@ -183,6 +227,10 @@ def test_inputs_canonical_order_and_subsets():
     (dict(h2_strictly_proper="yes"), "h2_strictly_proper"),
     (dict(gammas_are="norms"), "gammas_are"), (dict(W_s_gain=-1.0), "W_s_gain"),
     (dict(W_T_gain=0.0), "W_T_gain"), (dict(W_u_gain=True), "W_u_gain"),
+    (dict(sigma_n=0.0), "sigma_n"), (dict(sigma_n=float("nan")), "sigma_n"),
+    (dict(controller_feedthrough="none"), "controller_feedthrough"),
+    (dict(channel_inputs="split"), "channel_inputs"),
+    (dict(channel_inputs="separate", inputs=("w_in",)), "channel_inputs"),
 ])
 def test_reading_validation(kw, field):
     with pytest.raises(ValueError, match=rf"Reading\.{field} = .* expected"):

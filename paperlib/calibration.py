@@ -1,0 +1,496 @@
+"""Calibration of the paper's unstated scales against its section-6 numbers (notebook 07).
+
+The structural search of :mod:`paperlib.readings` fixes the *scales* at their printed values.
+This module fits them: for each discrete structural choice (a base :class:`Reading`, e.g.
+``controller_feedthrough="zero_with_h2"``) it searches the continuous scales
+
+- ``W_u_gain`` (sec. 6 prints 0.001), ``W_s_gain`` (0.09, "with gain adjustment"),
+- ``sigma_n`` (sensor-noise intensity, unstated: n is "unit variance"),
+- ``m`` (payload, Table 1: "0 till 0.5kg")
+
+to minimise the worst relative deviation ``|ours - paper| / paper`` over the section-6
+quantities (:data:`paperlib.results.TABLE_QUANTITIES`), in two steps:
+
+1. a coarse grid over the two scales that move the numbers most (``W_u_gain``, ``sigma_n``:
+   the map of notebook 07), for every structure, evaluated on 2 processes
+   (:func:`paperlib.readings.search`);
+2. a coordinate (pattern) search from the best grid point over all four scales: each round
+   tries every scale once up and once down (a factor :data:`STEP_FACTOR` for the gains, a step
+   :data:`STEP_M` for m; both proposals of a scale in parallel), keeps the best improvement,
+   and halves the steps (square root of the factor) after a round without one.
+
+The alpha search of section 6 (eq. 40-41, ``P_2 = alpha P_inf``) gives the four ``scaled.*``
+quantities (:func:`alpha_search`, the sweep of :mod:`paperlib.sweeps` on a coarse grid of
+alpha). With ``fit_alpha=False`` (the committed, cheap run) the search minimises the worst
+deviation of the five fixed-weight quantities and the alpha search is run at the fitted
+reading only; with ``fit_alpha=True`` (notebook 07's wide run) every refinement candidate
+carries an alpha search and all nine quantities enter the objective.
+
+The alpha deviation is that of a flat optimum: the paper's 0.7 counts as met (deviation 0)
+when it lies in the band of grid alphas whose index bound is within :data:`FLAT_RTOL` of the
+best; otherwise the distance from the band, relative to 0.7.
+
+All designs use ``condition=False`` (:data:`FIT_OPTIONS`), as notebook 05's alpha sweep: the
+bounds are those of the optimisation stage; every design is still verified.
+"""
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from . import reference
+from .plant import Reading, generalized_plant
+from .readings import MIXED_WEIGHTS, QUANTITIES, label, search
+from .sweeps import alpha_sweep, best_point, successful
+
+__all__ = ["SCALES", "BOUNDS", "FIT_OPTIONS", "ALPHA_FIT_GRID", "ALPHA_GRID", "STRUCTURES",
+           "WIDE_STRUCTURES", "MAP_GRID", "WIDE_MAP_GRID", "AlphaResult", "Evaluation",
+           "Calibration", "alpha_search", "evaluate", "refine", "calibrate", "with_scales"]
+
+#: The scales fitted, in the order the coordinate search tries them.
+SCALES: tuple[str, ...] = ("W_u_gain", "sigma_n", "W_s_gain", "m")
+#: Search range of each scale (m: Table 1's payload range [kg]).
+BOUNDS: dict[str, tuple[float, float]] = {"W_u_gain": (1e-4, 0.1), "W_s_gain": (0.01, 1.0),
+                                          "sigma_n": (0.01, 10.0), "m": (0.0, 0.5)}
+#: Scales searched by factors (the others, m, by additive steps).
+LOG_SCALES = frozenset({"W_u_gain", "W_s_gain", "sigma_n"})
+#: First factor of the coordinate search on a gain (then its square root, and so on).
+STEP_FACTOR = 1.5
+#: First step of the coordinate search on m [kg] (then halved).
+STEP_M = 0.125
+#: Design options of every calibration design (the optimisation stage's bounds).
+FIT_OPTIONS: dict[str, Any] = {"condition": False}
+#: alpha grid of the alpha search inside the objective (``fit_alpha=True``); includes 1.
+ALPHA_FIT_GRID: tuple[float, ...] = (0.5, 0.7, 1.0, 1.5)
+#: alpha grid of the alpha search at the fitted reading (steps of 0.1 around the optimum
+#: the default reading's full search finds, notebook 05; includes 1 for the reduction).
+ALPHA_GRID: tuple[float, ...] = (0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.2, 1.5, 2.0)
+#: Index bounds within this fraction of the best count as the flat optimum of the alpha search.
+FLAT_RTOL = 5e-3
+#: Discrete structures calibrated by the committed run.
+STRUCTURES: dict[str, Reading] = {
+    "D_k free": Reading(),
+    "D_k = 0 with an H2 channel": Reading(controller_feedthrough="zero_with_h2"),
+}
+#: Structures of the wide run (adds D_k = 0 everywhere and separate inputs per channel).
+WIDE_STRUCTURES: dict[str, Reading] = {
+    **STRUCTURES,
+    "D_k = 0 everywhere": Reading(controller_feedthrough="zero"),
+    "separate inputs": Reading(channel_inputs="separate"),
+    "separate inputs, D_k = 0 with an H2 channel":
+        Reading(channel_inputs="separate", controller_feedthrough="zero_with_h2"),
+}
+#: Coarse grid of the committed run (the two scales that move the numbers most).
+MAP_GRID: dict[str, tuple[float, ...]] = {"W_u_gain": (0.005, 0.01, 0.02),
+                                          "sigma_n": (0.3, 1.0)}
+#: Grid of the wide run.
+WIDE_MAP_GRID: dict[str, tuple[float, ...]] = {"W_u_gain": (0.002, 0.005, 0.01, 0.02, 0.05),
+                                               "sigma_n": (0.1, 0.3, 1.0, 3.0)}
+#: The section-6 quantities of the alpha search.
+SCALED: tuple[str, ...] = ("scaled.alpha", "scaled.gamma1", "scaled.gamma2", "scaled.index")
+PAPER_ALPHA = reference.get("scaled.alpha").value
+
+
+# ----------------------------------------------------------------------------- records
+@dataclass(frozen=True)
+class AlphaResult:
+    """Alpha search of one reading (eq. 40-41, weights 0.6 / 0.4).
+
+    Attributes
+    ----------
+    alphas, index_bounds : tuple
+        The grid and each point's index bound (None where the design failed).
+    best_alpha : float
+        Grid alpha of the smallest index bound.
+    gamma1_bound, gamma2_bound, gamma1, gamma2, index_bound, index_achieved : float
+        Bounds and achieved norms at ``best_alpha``.
+    index_at_one : float or None
+        Index bound at alpha = 1 (the design of eq. 33), if 1 is on the grid.
+    band : (float, float)
+        Smallest and largest grid alpha within :data:`FLAT_RTOL` of the best index bound.
+    """
+
+    alphas: tuple[float, ...]
+    index_bounds: tuple[float | None, ...]
+    best_alpha: float
+    gamma1_bound: float
+    gamma2_bound: float
+    gamma1: float
+    gamma2: float
+    index_bound: float
+    index_achieved: float
+    index_at_one: float | None
+    band: tuple[float, float]
+
+    @property
+    def reduction(self) -> float | None:
+        """Relative reduction of the index bound from alpha = 1 to the best alpha."""
+        if self.index_at_one is None:
+            return None
+        return 1.0 - self.index_bound / self.index_at_one
+
+    @property
+    def alpha_deviation(self) -> float:
+        """0 if the paper's alpha lies in the flat band, else its distance from it / 0.7."""
+        lo, hi = self.band
+        if lo <= PAPER_ALPHA <= hi:
+            return 0.0
+        return min(abs(lo - PAPER_ALPHA), abs(hi - PAPER_ALPHA)) / PAPER_ALPHA
+
+    def bound(self) -> dict[str, float]:
+        """The four scaled.* quantities from the bounds (alpha: the best grid alpha)."""
+        return {"scaled.alpha": self.best_alpha, "scaled.gamma1": self.gamma1_bound,
+                "scaled.gamma2": self.gamma2_bound, "scaled.index": self.index_bound}
+
+    def achieved(self) -> dict[str, float]:
+        """The same from the achieved norms of the best grid point's controller."""
+        return {"scaled.alpha": self.best_alpha, "scaled.gamma1": self.gamma1,
+                "scaled.gamma2": self.gamma2, "scaled.index": self.index_achieved}
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Section-6 quantities of one reading and their deviations from the paper.
+
+    Attributes
+    ----------
+    reading : Reading
+    bound, achieved : dict
+        Quantity name -> LMI bound / achieved norm (None where a design failed); the scaled.*
+        quantities only if an alpha search was run.
+    errors : dict
+        Design -> error text of the failed designs.
+    alpha : AlphaResult or None
+        The alpha search, if run.
+    """
+
+    reading: Reading
+    bound: dict[str, float | None]
+    achieved: dict[str, float | None]
+    errors: dict[str, str] = field(default_factory=dict)
+    alpha: AlphaResult | None = None
+
+    @property
+    def deviations(self) -> dict[str, float | None]:
+        """Signed relative deviation (ours - paper) / paper of every quantity (bounds);
+        scaled.alpha: :attr:`AlphaResult.alpha_deviation` (unsigned, flat band)."""
+        out: dict[str, float | None] = {}
+        for name, v in self.bound.items():
+            if name == "scaled.alpha":
+                out[name] = None if self.alpha is None else self.alpha.alpha_deviation
+            else:
+                ref = reference.get(name).value
+                out[name] = None if v is None else (float(v) - ref) / ref
+        return out
+
+    @property
+    def worst(self) -> float:
+        """Largest |deviation| (inf if a design failed)."""
+        devs = self.deviations
+        if any(d is None for d in devs.values()) or not devs:
+            return math.inf
+        return max(abs(d) for d in devs.values())
+
+    @property
+    def ratios(self) -> dict[str, float | None]:
+        """Mixed over single-objective levels (paper: 0.241 / 0.219 and 0.327 / 0.286)."""
+        b = self.bound
+        out = {}
+        for key, mixed, single in (("gamma1", "mixed.gamma1", "hinf_alone.gamma1"),
+                                   ("gamma2", "mixed.gamma2", "h2_alone.gamma2")):
+            m, s = b.get(mixed), b.get(single)
+            out[key] = None if m is None or s is None else m / s
+        return out
+
+    @property
+    def scales(self) -> dict[str, float]:
+        """The fitted scales of this reading."""
+        return {k: getattr(self.reading, k) for k in SCALES}
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Result of :func:`calibrate`.
+
+    Attributes
+    ----------
+    structures : dict
+        Structure name -> base Reading.
+    grid : dict
+        Structure name -> the coarse-grid evaluations (order of
+        :func:`paperlib.readings.reading_grid` over the grid spec).
+    best : dict
+        Structure name -> best evaluation found (refined where it was refined).
+    history : dict
+        Structure name -> the refinement's evaluations in the order they were made.
+    best_structure : str
+        Name of the structure with the smallest worst deviation.
+    fit : Evaluation
+        The best structure's best reading with its alpha search (all nine quantities).
+    wall_time : float
+        Wall time of the whole calibration [s].
+    """
+
+    structures: dict[str, Reading]
+    grid: dict[str, list[Evaluation]]
+    best: dict[str, Evaluation]
+    history: dict[str, list[Evaluation]]
+    best_structure: str
+    fit: Evaluation
+    wall_time: float
+
+    @property
+    def evaluations(self) -> list[Evaluation]:
+        """Every evaluation made (grids and refinements)."""
+        out = [e for es in self.grid.values() for e in es]
+        return out + [e for es in self.history.values() for e in es]
+
+
+# ----------------------------------------------------------------------------- pieces
+def with_scales(base: Reading, scales: Mapping[str, float]) -> Reading:
+    """``base`` with the given scales, each clipped to :data:`BOUNDS` and rounded to 4
+    significant digits (the search lattice; keeps the fitted reading printable exactly).
+
+    Raises
+    ------
+    ValueError
+        For a name that is not one of :data:`SCALES`.
+
+    Examples
+    --------
+    >>> with_scales(Reading(), {"W_u_gain": 0.012345}).W_u_gain
+    0.01235
+    """
+    bad = sorted(set(scales) - set(SCALES))
+    if bad:
+        raise ValueError(f"unknown scales {bad}: allowed {SCALES}")
+    out = {}
+    for k, v in scales.items():
+        lo, hi = BOUNDS[k]
+        v = min(max(float(v), lo), hi)
+        out[k] = float(f"{v:.4g}")
+    return dataclasses.replace(base, **out)
+
+
+def _design_kwargs(reading: Reading) -> tuple[Any, dict[str, Any]]:
+    gp = generalized_plant(reading)
+    w_inf, w2 = gp.channel_columns
+    kw = dict(FIT_OPTIONS, h2_strictly_proper=gp.h2_strictly_proper, w_inf=w_inf, w2=w2,
+              strictly_proper=reading.dk_zero(has_h2=True))
+    return gp, kw
+
+
+def alpha_search(reading: Reading, alphas: Sequence[float] = ALPHA_GRID,
+                 processes: int = 2) -> AlphaResult | None:
+    """Section 6's alpha search for ``reading`` on the grid ``alphas`` (None if every design
+    failed). Designs as in :func:`evaluate` (same D_k and channel convention as the mixed one).
+
+    Examples
+    --------
+    >>> alpha_search(Reading(W_u_gain=0.01), (0.7, 1.0)).best_alpha       # doctest: +SKIP
+    0.7
+    """
+    gp, kw = _design_kwargs(reading)
+    points = alpha_sweep(gp.P, gp.nmeas, gp.ncon, gp.nz2, list(alphas), weights=MIXED_WEIGHTS,
+                         processes=processes, progress=False, **kw)
+    good = successful(points)
+    if not good:
+        return None
+    best = best_point(points)
+    flat = [p.parameter for p in good if p.index_bound <= best.index_bound * (1 + FLAT_RTOL)]
+    at_one = [p.index_bound for p in good if p.parameter == 1.0]
+    return AlphaResult(
+        alphas=tuple(float(a) for a in alphas),
+        index_bounds=tuple(p.index_bound for p in points), best_alpha=best.parameter,
+        gamma1_bound=best.gamma1_bound, gamma2_bound=best.gamma2_bound, gamma1=best.gamma1,
+        gamma2=best.gamma2, index_bound=best.index_bound, index_achieved=best.index_achieved,
+        index_at_one=at_one[0] if at_one else None, band=(min(flat), max(flat)))
+
+
+def evaluate(readings: Sequence[Reading], processes: int = 2,
+             alphas: Sequence[float] | None = None) -> list[Evaluation]:
+    """The five fixed-weight quantities of each reading (and an alpha search if ``alphas``).
+
+    The designs of all readings run on ``processes`` processes
+    (:func:`paperlib.readings.search` with :data:`FIT_OPTIONS`, which applies each reading's
+    D_k and channel convention); the alpha searches follow, each on ``processes``.
+    """
+    rows = search(list(readings), processes=processes, options=FIT_OPTIONS)
+    out = []
+    for r, row in zip(readings, rows):
+        bound, achieved = dict(row["bound"]), dict(row["achieved"])
+        alpha = None
+        if alphas is not None and row["complete"]:
+            alpha = alpha_search(r, alphas, processes)
+        if alphas is not None:
+            src = {} if alpha is None else alpha.bound()
+            src_a = {} if alpha is None else alpha.achieved()
+            for q in SCALED:
+                bound[q], achieved[q] = src.get(q), src_a.get(q)
+        out.append(Evaluation(r, bound, achieved, dict(row["errors"]), alpha))
+    return out
+
+
+def _proposals(current: Reading, name: str, step: float) -> list[Reading]:
+    """The two neighbours of ``current`` along one scale (inside :data:`BOUNDS`, distinct)."""
+    v = getattr(current, name)
+    if name in LOG_SCALES:
+        vals = [v * step, v / step]
+    else:
+        vals = [v + step, v - step]
+    out = []
+    for x in vals:
+        r = with_scales(current, {name: x})
+        if getattr(r, name) != v and r not in out:
+            out.append(r)
+    return out
+
+
+def refine(start: Evaluation, scales: Sequence[str] = SCALES, rounds: int = 1,
+           processes: int = 2, alphas: Sequence[float] | None = None
+           ) -> tuple[Evaluation, list[Evaluation]]:
+    """Coordinate search on the worst deviation from ``start`` (see the module docstring).
+
+    Parameters
+    ----------
+    start : Evaluation
+        Starting point (its reading is the centre of the first round).
+    scales : sequence of str
+        Scales to move (subset of :data:`SCALES`).
+    rounds : int
+        Number of rounds (>= 1); a round tries every scale once up and once down.
+    processes : int
+        Processes of each batch (a batch is the two proposals of one scale).
+    alphas : sequence of float, optional
+        With an alpha grid, every candidate carries an alpha search and the nine quantities
+        enter the objective (``start`` must then carry one too).
+
+    Returns
+    -------
+    (best, history)
+        The best evaluation and every evaluation made, in order.
+
+    Raises
+    ------
+    ValueError
+        Bad ``scales`` or ``rounds``.
+    """
+    bad = sorted(set(scales) - set(SCALES))
+    if bad or not scales:
+        raise ValueError(f"scales = {tuple(scales)!r}: expected a non-empty subset of {SCALES}")
+    if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 1:
+        raise ValueError(f"rounds = {rounds!r} is out of range: allowed an integer >= 1")
+    best, history = start, []
+    steps = {k: (STEP_FACTOR if k in LOG_SCALES else STEP_M) for k in scales}
+    seen = {start.reading}
+    for _ in range(rounds):
+        improved = False
+        for name in scales:
+            cands = [r for r in _proposals(best.reading, name, steps[name]) if r not in seen]
+            if not cands:
+                continue
+            seen.update(cands)
+            evals = evaluate(cands, processes=processes, alphas=alphas)
+            history.extend(evals)
+            top = min(evals, key=lambda e: e.worst)
+            if top.worst < best.worst:
+                best, improved = top, True
+        if not improved:
+            steps = {k: (math.sqrt(s) if k in LOG_SCALES else s / 2) for k, s in steps.items()}
+    return best, history
+
+
+def calibrate(structures: Mapping[str, Reading] | None = None,
+              grid: Mapping[str, Sequence[float]] | None = None,
+              refine_all: bool = False, rounds: int = 1, processes: int = 2,
+              fit_alpha: bool = False, alphas: Sequence[float] = ALPHA_GRID) -> Calibration:
+    """Fit the scales for every structure and return the best fit with its alpha search.
+
+    Parameters
+    ----------
+    structures : mapping name -> Reading, optional
+        Discrete structural choices (default :data:`STRUCTURES`); their scale fields are
+        overwritten by the grid and the search.
+    grid : mapping scale -> values, optional
+        Coarse grid (default :data:`MAP_GRID`), a Cartesian product over its scales (the
+        other scales keep the structure's value).
+    refine_all : bool
+        Refine the best grid point of every structure (True) or of the best structure only
+        (False, the committed run: the refinement's cost is per structure).
+    rounds : int
+        Rounds of :func:`refine`.
+    processes : int
+        Processes of every batch (>= 1).
+    fit_alpha : bool
+        Put the alpha search (:data:`ALPHA_FIT_GRID`) into the refinement's objective.
+    alphas : sequence of float
+        Grid of the final alpha search at the fitted reading.
+
+    Returns
+    -------
+    Calibration
+
+    Raises
+    ------
+    ValueError
+        Bad grid scales, rounds or processes (before any design).
+
+    Examples
+    --------
+    >>> cal = calibrate(grid={"W_u_gain": (0.01,), "sigma_n": (1.0,)})   # doctest: +SKIP
+    >>> sorted(cal.fit.bound) == sorted(QUANTITIES + SCALED)              # doctest: +SKIP
+    True
+    """
+    t0 = time.perf_counter()
+    structures = dict(STRUCTURES if structures is None else structures)
+    grid = dict(MAP_GRID if grid is None else grid)
+    bad = sorted(set(grid) - set(SCALES))
+    if bad or not grid or any(not list(v) for v in grid.values()):
+        raise ValueError(f"grid = {grid!r}: expected non-empty value lists of scales in {SCALES}")
+    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
+        raise ValueError(f"processes = {processes!r} is out of range: allowed an integer >= 1")
+    if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 1:
+        raise ValueError(f"rounds = {rounds!r} is out of range: allowed an integer >= 1")
+    keys = list(grid)
+    points = {name: [with_scales(base, dict(zip(keys, combo)))
+                     for combo in itertools.product(*(grid[k] for k in keys))]
+              for name, base in structures.items()}
+    flat = [r for rs in points.values() for r in rs]
+    evals = evaluate(flat, processes=processes)
+    grid_evals, k = {}, 0
+    for name, rs in points.items():
+        grid_evals[name] = evals[k:k + len(rs)]
+        k += len(rs)
+    best = {name: min(es, key=lambda e: e.worst) for name, es in grid_evals.items()}
+    order = sorted(best, key=lambda n: best[n].worst)
+    todo = order if refine_all else order[:1]
+    fit_grid = ALPHA_FIT_GRID if fit_alpha else None
+    history: dict[str, list[Evaluation]] = {}
+    for name in todo:
+        start = best[name]
+        if fit_grid is not None:
+            start = evaluate([start.reading], processes=processes, alphas=fit_grid)[0]
+        best[name], history[name] = refine(start, SCALES, rounds, processes, fit_grid)
+        history[name] = ([start] if fit_grid is not None else []) + history[name]
+    winner = min(todo, key=lambda n: best[n].worst)
+    fit = evaluate([best[winner].reading], processes=processes, alphas=alphas)[0]
+    return Calibration(structures=structures, grid=grid_evals, best=best, history=history,
+                       best_structure=winner, fit=fit, wall_time=time.perf_counter() - t0)
+
+
+def describe_scales(reading: Reading) -> str:
+    """``W_u = 0.01, sigma_n = 0.3, ...`` text of a reading's scales and its structure label."""
+    parts = [f"{k} = {getattr(reading, k):g}" for k in SCALES]
+    structure = label(dataclasses.replace(reading, **{k: getattr(Reading(), k) for k in SCALES}))
+    return ", ".join(parts) + f" ({structure})"
+
+
+def paper_values(names: Sequence[str] = QUANTITIES + SCALED) -> dict[str, float]:
+    """The paper's printed value of each quantity."""
+    return {n: reference.get(n).value for n in names}
+

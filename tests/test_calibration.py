@@ -1,0 +1,136 @@
+"""Calibration of the unstated scales (paperlib.calibration) and its record (issue 12).
+
+The search logic is tested on a synthetic objective (``evaluate`` replaced by a closed form
+whose minimum is known); one real evaluation checks that the calibration's designs are the
+reading's own designs (``paperlib.readings.evaluate_reading``).
+"""
+import json
+import math
+
+import pytest
+
+from paperlib import calibration as cb
+from paperlib import reference, results, stale
+from paperlib.plant import Reading
+
+
+def test_with_scales_clips_rounds_and_validates():
+    r = cb.with_scales(Reading(), {"W_u_gain": 0.0123456, "m": 0.7, "sigma_n": 1e-9})
+    assert (r.W_u_gain, r.m, r.sigma_n) == (0.01235, 0.5, 0.01)
+    with pytest.raises(ValueError, match="unknown scales"):
+        cb.with_scales(Reading(), {"W_T_gain": 1.0})
+
+
+def _alpha(band, best=0.7):
+    return cb.AlphaResult(alphas=(0.5, 0.7, 1.0), index_bounds=(1.0, 1.0, 1.0), best_alpha=best,
+                          gamma1_bound=0.2, gamma2_bound=0.3, gamma1=0.2, gamma2=0.3,
+                          index_bound=0.06, index_achieved=0.05, index_at_one=0.08, band=band)
+
+
+def test_alpha_deviation_is_zero_inside_the_flat_band():
+    assert _alpha((0.6, 0.9), best=0.9).alpha_deviation == 0.0
+    assert _alpha((0.8, 0.9), best=0.9).alpha_deviation == pytest.approx(0.1 / 0.7)
+    assert _alpha((0.4, 0.5), best=0.5).alpha_deviation == pytest.approx(0.2 / 0.7)
+    assert _alpha((0.6, 0.9)).reduction == pytest.approx(0.25)
+
+
+def _fake_evaluation(r: Reading) -> cb.Evaluation:
+    """Closed-form 'quantities': every one equals the paper's times a factor that is 1 at
+    W_u = 0.02, sigma_n = 0.5, W_s = 0.09, m = 0.25 (worst deviation 0 there)."""
+    f = (abs(math.log(r.W_u_gain / 0.02)) + abs(math.log(r.sigma_n / 0.5))
+         + abs(math.log(r.W_s_gain / 0.09)) + abs(r.m - 0.25))
+    bound = {n: reference.get(n).value * (1 + f) for n in cb.QUANTITIES}
+    return cb.Evaluation(r, bound, dict(bound))
+
+
+def test_refine_finds_the_known_minimum(monkeypatch):
+    calls = []
+
+    def fake(readings, processes=2, alphas=None):
+        calls.append(len(readings))
+        return [_fake_evaluation(r) for r in readings]
+
+    monkeypatch.setattr(cb, "evaluate", fake)
+    start = _fake_evaluation(cb.with_scales(Reading(), {"W_u_gain": 0.01, "sigma_n": 1.0}))
+    best, history = cb.refine(start, rounds=6)
+    assert best.worst < start.worst
+    assert best.reading.W_u_gain == pytest.approx(0.02, rel=0.25)
+    assert best.reading.sigma_n == pytest.approx(0.5, rel=0.25)
+    assert all(n <= 2 for n in calls)            # one batch per scale: its two proposals
+    assert len(history) == sum(calls)
+
+
+def test_calibrate_grid_and_winner(monkeypatch):
+    monkeypatch.setattr(cb, "evaluate",
+                        lambda readings, processes=2, alphas=None:
+                        [_fake_evaluation(r) for r in readings])
+    cal = cb.calibrate(grid={"W_u_gain": (0.01, 0.02), "sigma_n": (0.5, 1.0)}, rounds=1)
+    assert set(cal.grid) == set(cb.STRUCTURES)
+    assert all(len(v) == 4 for v in cal.grid.values())
+    assert cal.fit.worst == pytest.approx(0.0, abs=1e-12)
+    assert (cal.fit.reading.W_u_gain, cal.fit.reading.sigma_n) == (0.02, 0.5)
+
+
+@pytest.mark.parametrize("kw, name", [(dict(grid={"W_T_gain": (1.0,)}), "grid"),
+                                      (dict(processes=0), "processes"),
+                                      (dict(rounds=0), "rounds")])
+def test_calibrate_rejects_bad_arguments(kw, name):
+    with pytest.raises(ValueError, match=name):
+        cb.calibrate(**kw)
+
+
+def test_evaluation_matches_the_reading_search():
+    """The calibration's numbers are evaluate_reading's (same designs, FIT_OPTIONS)."""
+    from paperlib.readings import evaluate_reading
+
+    r = Reading(W_u_gain=0.01, controller_feedthrough="zero_with_h2")
+    e = cb.evaluate([r], processes=1)[0]
+    row = evaluate_reading(r, cb.FIT_OPTIONS)
+    assert e.bound == row["bound"]
+    assert e.ratios["gamma1"] == pytest.approx(row["bound"]["mixed.gamma1"]
+                                               / row["bound"]["hinf_alone.gamma1"])
+    d = e.deviations["mixed.gamma2"]
+    assert d == pytest.approx(row["bound"]["mixed.gamma2"] / 0.327 - 1)
+
+
+# ----------------------------------------------------------------------------- the record
+def _calibrated(path, value=0.25, verdict="not reproduced"):
+    names = results.TABLE_QUANTITIES
+    bound = {n: reference.get(n).value * (value / 0.25) for n in names}
+    devs = {n: bound[n] / reference.get(n).value - 1 for n in names}
+    results.record_calibrated("D_k free", {"W_u_gain": 0.01, "sigma_n": 1.0}, bound, bound,
+                              devs, {"gamma1": 1.3, "gamma2": 1.4},
+                              [results.Claim("alpha = 0.7", verdict, "notebook 07")],
+                              notebook="07", path=path)
+
+
+def test_record_calibrated_and_readme_table(tmp_path):
+    path = tmp_path / "results.json"
+    _calibrated(path)
+    data = json.loads(path.read_text())
+    q = data["calibrated"]["quantities"]
+    assert set(q) == set(results.TABLE_QUANTITIES)
+    assert q["mixed.gamma1"]["ours"] == 0.24            # 2 digits (its spread)
+    text = results.markdown_table(data)
+    lines = text.splitlines()
+    assert lines[0].endswith("| calibrated | calibrated deviation |")
+    assert "| mixed.gamma1 | 0.241 | not computed | - | - | - | 0.24 | +0.00 |" in lines
+    assert "| alpha = 0.7 | not reproduced | notebook 07 |" in lines
+    assert "closest reading" in text and "1.30 (gamma1)" in text
+    with pytest.raises(ValueError, match="verdict"):
+        results.Claim("x", "maybe", "y")
+    with pytest.raises(ValueError, match="needs hinf_alone.gamma1"):
+        results.record_calibrated("s", {}, {"mixed.gamma1": 0.2}, {}, {}, {}, [], path=path)
+
+
+def test_stale_compares_the_calibrated_block(tmp_path):
+    committed, run = tmp_path / "figures", tmp_path / "run"
+    committed.mkdir()
+    run.mkdir()
+    _calibrated(committed / "results.json")
+    _calibrated(run / "results.json")
+    assert stale.check(run, committed) == []
+    _calibrated(run / "results.json", value=0.3)
+    assert any("calibrated.mixed.gamma1.ours" in p for p in stale.check(run, committed))
+    _calibrated(run / "results.json", verdict="reproduced")
+    assert any("verdicts differ" in p for p in stale.check(run, committed))
