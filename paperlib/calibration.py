@@ -46,11 +46,14 @@ from typing import Any
 from . import reference
 from .plant import Reading, generalized_plant
 from .readings import MIXED_WEIGHTS, QUANTITIES, label, search
+from .results import VERDICTS
 from .sweeps import alpha_sweep, best_point, successful
 
 __all__ = ["SCALES", "BOUNDS", "FIT_OPTIONS", "ALPHA_FIT_GRID", "ALPHA_GRID", "STRUCTURES",
            "WIDE_STRUCTURES", "MAP_GRID", "WIDE_MAP_GRID", "AlphaResult", "Evaluation",
-           "Calibration", "alpha_search", "evaluate", "refine", "calibrate", "with_scales"]
+           "Calibration", "alpha_search", "evaluate", "refine", "calibrate", "with_scales",
+           "design_setup", "describe_scales", "paper_values", "number_verdict",
+           "paper_reduction_range", "reduction_verdict"]
 
 #: The scales fitted, in the order the coordinate search tries them.
 SCALES: tuple[str, ...] = ("W_u_gain", "sigma_n", "W_s_gain", "m")
@@ -277,7 +280,9 @@ def with_scales(base: Reading, scales: Mapping[str, float]) -> Reading:
     return dataclasses.replace(base, **out)
 
 
-def _design_kwargs(reading: Reading) -> tuple[Any, dict[str, Any]]:
+def design_setup(reading: Reading) -> tuple[Any, dict[str, Any]]:
+    """The generalized plant of ``reading`` and the keyword arguments of its mixed and
+    scaled-Lyapunov designs (:data:`FIT_OPTIONS`, H2 convention, channel columns, D_k)."""
     gp = generalized_plant(reading)
     w_inf, w2 = gp.channel_columns
     kw = dict(FIT_OPTIONS, h2_strictly_proper=gp.h2_strictly_proper, w_inf=w_inf, w2=w2,
@@ -295,7 +300,7 @@ def alpha_search(reading: Reading, alphas: Sequence[float] = ALPHA_GRID,
     >>> alpha_search(Reading(W_u_gain=0.01), (0.7, 1.0)).best_alpha       # doctest: +SKIP
     0.7
     """
-    gp, kw = _design_kwargs(reading)
+    gp, kw = design_setup(reading)
     points = alpha_sweep(gp.P, gp.nmeas, gp.ncon, gp.nz2, list(alphas), weights=MIXED_WEIGHTS,
                          processes=processes, progress=False, **kw)
     good = successful(points)
@@ -494,3 +499,48 @@ def paper_values(names: Sequence[str] = QUANTITIES + SCALED) -> dict[str, float]
     """The paper's printed value of each quantity."""
     return {n: reference.get(n).value for n in names}
 
+
+
+# ----------------------------------------------------------------------------- claims
+def number_verdict(name: str, default: float | None, calibrated: float | None) -> str:
+    """Classification of one section-6 number (:data:`paperlib.results.VERDICTS`).
+
+    "reproduced" if the default reading's value agrees with the paper within its printed
+    digits (:meth:`paperlib.reference.Reference.agrees`); else "reproduced under the
+    calibrated reading" if the calibrated value does; else "not reproduced".
+
+    Examples
+    --------
+    >>> number_verdict("mixed.gamma1", 0.15, 0.2412)
+    'reproduced under the calibrated reading'
+    """
+    ref = reference.get(name)
+    if default is not None and ref.agrees(default):
+        return VERDICTS[0]
+    if calibrated is not None and ref.agrees(calibrated):
+        return VERDICTS[1]
+    return VERDICTS[2]
+
+
+def paper_reduction_range() -> tuple[float, float]:
+    """Interval of the index reduction 1 - 7.37e-2 / 7.76e-2 that the printed digits allow."""
+    a, b = reference.get("mixed.index"), reference.get("scaled.index")
+    lo = 1.0 - b.value * (1 + b.rtol) / (a.value * (1 - a.rtol))
+    hi = 1.0 - b.value * (1 - b.rtol) / (a.value * (1 + a.rtol))
+    return lo, hi
+
+
+def reduction_verdict(default: float | None, calibrated: float | None) -> str:
+    """Classification of "the index is reduced from 7.76e-2 to 7.37e-2" by its reduction.
+
+    Examples
+    --------
+    >>> reduction_verdict(0.01, 0.05)
+    'reproduced under the calibrated reading'
+    """
+    lo, hi = paper_reduction_range()
+    if default is not None and lo <= default <= hi:
+        return VERDICTS[0]
+    if calibrated is not None and lo <= calibrated <= hi:
+        return VERDICTS[1]
+    return VERDICTS[2]

@@ -164,7 +164,10 @@ def results_path() -> Path:
 
 
 def load(path: Path | None = None) -> dict[str, Any]:
-    """The record: this run's (output folder) if it has one, else the committed one.
+    """The record: this run's (output folder) if it has quantities, else the committed one.
+
+    A run record without quantities (e.g. only the ``calibrated`` block that notebook 07
+    wrote when run alone) does not hide the committed table.
 
     Parameters
     ----------
@@ -172,7 +175,9 @@ def load(path: Path | None = None) -> dict[str, Any]:
         Read exactly this file instead (empty skeleton if it does not exist).
     """
     if path is None:
-        path = results_path() if results_path().exists() else committed_results()
+        run = results_path()
+        has_table = run.exists() and bool(json.loads(run.read_text()).get("quantities"))
+        path = run if has_table else committed_results()
     if path.exists():
         return json.loads(path.read_text())
     return {"reading": {}, "quantities": {}}

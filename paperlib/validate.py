@@ -169,7 +169,8 @@ NOTEBOOK_PARAMETERS: dict[str, dict[str, Check]] = {
                            "t_final": _real(1e-3, 1e4), "n_time": _int(2, 10_000_000),
                            "n_modes_truth": _int(1, 40), "masses": _reals(0.0, 5.0),
                            "t_final_long": _real(1e-3, 1e5), "n_time_long": _int(2, 10_000_000)},
-    "07_reproduction": {"wide_search": _bool, "processes": _PROCESSES, "m_erratum": _PAYLOAD},
+    "07_reproduction": {"wide_search": _bool, "processes": _PROCESSES, "m_erratum": _PAYLOAD,
+                        "calibration_wide": _bool},
 }
 
 
@@ -235,7 +236,7 @@ def check_parameters(notebook: str, namespace: Mapping[str, Any]) -> None:
     ...                                       "m_erratum": 0.25, "proceses": 2})
     Traceback (most recent call last):
     ...
-    ValueError: unknown parameter(s) ['proceses'] for notebook 07_reproduction; allowed: ['m_erratum', 'processes', 'wide_search']
+    ValueError: unknown parameter(s) ['proceses'] for notebook 07_reproduction; allowed: ['calibration_wide', 'm_erratum', 'processes', 'wide_search']
     """
     if notebook not in NOTEBOOK_PARAMETERS:
         raise KeyError(f"no parameter specification for notebook {notebook!r}; known: "

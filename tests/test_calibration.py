@@ -134,3 +134,12 @@ def test_stale_compares_the_calibrated_block(tmp_path):
     assert any("calibrated.mixed.gamma1.ours" in p for p in stale.check(run, committed))
     _calibrated(run / "results.json", verdict="reproduced")
     assert any("verdicts differ" in p for p in stale.check(run, committed))
+
+
+def test_load_ignores_a_run_record_without_quantities(tmp_path, monkeypatch):
+    """Notebook 07 run alone writes only its calibrated block: the table is still read."""
+    monkeypatch.setenv("PAPERLIB_OUTPUT_DIR", str(tmp_path))
+    _calibrated(results.results_path())
+    from paperlib.paths import committed_results
+
+    assert results.load()["quantities"] == json.loads(committed_results().read_text())["quantities"]
