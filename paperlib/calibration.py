@@ -72,7 +72,7 @@ FIT_OPTIONS: dict[str, Any] = {"condition": False}
 ALPHA_FIT_GRID: tuple[float, ...] = (0.5, 0.7, 1.0, 1.5)
 #: alpha grid of the alpha search at the fitted reading (steps of 0.1 around the optimum
 #: the default reading's full search finds, notebook 05; includes 1 for the reduction).
-ALPHA_GRID: tuple[float, ...] = (0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.2, 1.5, 2.0)
+ALPHA_GRID: tuple[float, ...] = (0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.2)
 #: Index bounds within this fraction of the best count as the flat optimum of the alpha search.
 FLAT_RTOL = 5e-3
 #: Discrete structures calibrated by the committed run.

@@ -373,10 +373,9 @@ def record_calibrated(structure: str, reading: dict[str, Any],
         "gamma1", "gamma2" -> mixed over single-objective levels at the fit (3 digits).
     claims : list of Claim
         Every claim of section 6, classified.
-    notebook : str
-        Notebook that computed it.
-    path : pathlib.Path, optional
-        File to merge into; default :func:`results_path`.
+    notebook, path : str, pathlib.Path
+        The notebook that fitted the reading, and the record to merge into (default
+        :func:`results_path`).
 
     Raises
     ------

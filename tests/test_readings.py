@@ -93,3 +93,28 @@ def test_evaluate_reading_records_errors(monkeypatch):
     assert row["bound"] == {"hinf_alone.gamma1": None}
     assert row["worst"] is None and not row["complete"]
     assert not any(isinstance(v, float) and math.isnan(v) for v in row["ours"].values())
+
+
+def test_evaluate_reading_applies_feedthrough_and_channels(monkeypatch):
+    """controller_feedthrough and channel_inputs reach the designs: D_k = 0 only where the
+    reading says so, and with separate inputs the single designs see their channel's w only
+    and the mixed one gets the channel columns."""
+    from paperlib import synthesis as syn
+
+    seen = {}
+
+    def fake(kind):
+        def design(P, *a, **k):
+            seen[kind] = (list(P.input_labels), k)
+            raise syn.InfeasibleError("recorded", status="infeasible")
+        return design
+
+    for kind in ("hinfsyn_lmi", "h2syn_lmi", "h2hinfsyn_lmi"):
+        monkeypatch.setattr(syn, kind, fake(kind))
+    R.evaluate_reading(Reading(controller_feedthrough="zero_with_h2", channel_inputs="separate"))
+    assert seen["hinfsyn_lmi"][0] == ["w_in", "u"] and not seen["hinfsyn_lmi"][1]["strictly_proper"]
+    assert seen["h2syn_lmi"][0] == ["n", "u"] and seen["h2syn_lmi"][1]["strictly_proper"]
+    mixed = seen["h2hinfsyn_lmi"][1]
+    assert mixed["strictly_proper"] and mixed["w_inf"] == (0,) and mixed["w2"] == (1,)
+    R.evaluate_reading(Reading(controller_feedthrough="zero"), which=("hinf_alone",))
+    assert seen["hinfsyn_lmi"][1]["strictly_proper"]

@@ -1,0 +1,39 @@
+"""Wall time of notebook 07's calibration (paperlib.calibration.calibrate), not a test.
+
+Run: ``OPENBLAS_NUM_THREADS=1 .venv/bin/python tests/benchmark_calibration.py [wide]``.
+Without an argument: the committed settings of notebook 07 (2 structures, the 3 x 2 grid,
+one refinement round of the best structure, the fit's alpha search); ``wide``: the settings of
+``calibration_wide=True``. Prints the machine's load average before and after (the machine
+is shared: the time is only meaningful together with it), the wall time, the number of
+evaluations and the fit.
+"""
+import os
+import sys
+import time
+import warnings
+
+warnings.simplefilter("ignore")
+
+from paperlib import calibration as cb  # noqa: E402
+
+wide = sys.argv[1:] == ["wide"]
+settings = (dict(structures=cb.WIDE_STRUCTURES, grid=cb.WIDE_MAP_GRID, refine_all=True,
+                 rounds=2, fit_alpha=True) if wide else
+            dict(structures=cb.STRUCTURES, grid=cb.MAP_GRID, refine_all=False, rounds=1,
+                 fit_alpha=False))
+print("load average before:", os.getloadavg())
+t0 = time.perf_counter()
+cal = cb.calibrate(processes=2, **settings)
+wall = time.perf_counter() - t0
+print("load average after:", os.getloadavg())
+print(f"{'wide' if wide else 'committed'} calibration: {wall:.1f} s wall, "
+      f"{len(cal.evaluations)} reading evaluations + {len(cal.fit.alpha.alphas)} alpha designs")
+for name, e in sorted(cal.best.items(), key=lambda kv: kv[1].worst):
+    print(f"  {name}: worst {e.worst:.3f} at {cb.describe_scales(e.reading)}; "
+          f"ratios {e.ratios['gamma1']:.3f} / {e.ratios['gamma2']:.3f}")
+fit = cal.fit
+print("fit:", cal.best_structure, cb.describe_scales(fit.reading))
+for n, b in fit.bound.items():
+    print(f"  {n}: bound {b:.4g}, achieved {fit.achieved[n]:.4g}, deviation "
+          f"{fit.deviations[n]:+.3f}")
+print(f"  worst {fit.worst:.3f}; alpha band {fit.alpha.band}; reduction {fit.alpha.reduction:.4f}")
