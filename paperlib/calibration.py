@@ -248,6 +248,11 @@ class Calibration:
     wall_time: float
 
     @property
+    def ranking(self) -> list[str]:
+        """Structure names, smallest worst deviation first."""
+        return sorted(self.best, key=lambda n: self.best[n].worst)
+
+    @property
     def evaluations(self) -> list[Evaluation]:
         """Every evaluation made (grids and refinements)."""
         out = [e for es in self.grid.values() for e in es]
@@ -530,17 +535,24 @@ def paper_reduction_range() -> tuple[float, float]:
     return lo, hi
 
 
-def reduction_verdict(default: float | None, calibrated: float | None) -> str:
+def reduction_verdict(default: float | None, calibrated: float | None,
+                      err: float = 0.0) -> str:
     """Classification of "the index is reduced from 7.76e-2 to 7.37e-2" by its reduction.
+
+    A reduction agrees with the paper's when ``[value - err, value + err]`` (``err``: the
+    uncertainty of our reduction, a difference of two index bounds) meets the interval the
+    paper's printed digits allow (:func:`paper_reduction_range`).
 
     Examples
     --------
     >>> reduction_verdict(0.01, 0.05)
     'reproduced under the calibrated reading'
+    >>> reduction_verdict(0.01, 0.06, err=0.005)
+    'not reproduced'
     """
     lo, hi = paper_reduction_range()
-    if default is not None and lo <= default <= hi:
+    if default is not None and default - err <= hi and default + err >= lo:
         return VERDICTS[0]
-    if calibrated is not None and lo <= calibrated <= hi:
+    if calibrated is not None and calibrated - err <= hi and calibrated + err >= lo:
         return VERDICTS[1]
     return VERDICTS[2]

@@ -370,7 +370,8 @@ def record_calibrated(structure: str, reading: dict[str, Any],
         Quantity name -> the fit's relative deviation (scaled.alpha: the flat-band deviation
         of :class:`paperlib.calibration.AlphaResult`), two digits.
     ratios : dict
-        "gamma1", "gamma2" -> mixed over single-objective levels at the fit (3 digits).
+        "gamma1", "gamma2" -> mixed over single-objective levels at the fit (2 digits: a
+        ratio of two levels, each known to about 1e-3).
     claims : list of Claim
         Every claim of section 6, classified.
     notebook, path : str, pathlib.Path
@@ -401,7 +402,7 @@ def record_calibrated(structure: str, reading: dict[str, Any],
         if v is None or not math.isfinite(v):
             raise ValueError(f"ratio {k} = {v!r} cannot be stored")
     block = {"structure": structure, "reading": reading, "quantities": rows,
-             "ratios": {k: float(f"{v:.2e}") for k, v in ratios.items()},
+             "ratios": {k: float(f"{v:.1e}") for k, v in ratios.items()},
              "claims": [dataclasses.asdict(c) for c in claims], "notebook": notebook}
     path = results_path() if path is None else path
     _merge(path, lambda data: data.__setitem__("calibrated", block))
@@ -471,9 +472,11 @@ def markdown_table(data: dict[str, Any] | None = None) -> str:
 
 
 def _ratio_range(rows: dict[str, Any], names: tuple[str, ...]) -> tuple[float, float]:
-    """Smallest and largest ours / paper over ``names`` (absent or alpha rows skipped)."""
-    r = [rows[n]["ours"] / rows[n]["paper"] for n in names
-         if n in rows and rows[n].get("ours") is not None and n != "scaled.alpha"]
+    """Smallest and largest ours / paper over ``names`` (absent or alpha rows skipped), as
+    1 + the stored deviation (computed from the unrounded value, two digits)."""
+    r = [1.0 + (rows[n]["deviation"] if rows[n].get("deviation") is not None
+                else deviation(n, rows[n]["ours"]))
+         for n in names if n in rows and rows[n].get("ours") is not None and n != "scaled.alpha"]
     return min(r), max(r)
 
 
@@ -508,8 +511,8 @@ def calibrated_text(data: dict[str, Any]) -> str:
                 f"'{cal['structure']}' with {scales}: ours/paper between {lo_c:.2f} and "
                 f"{hi_c:.2f} (worst relative deviation {worst:.2f}; {hit(rows_c)} of 8 within "
                 f"the printed digits).")
-    text.append(f"Its mixed/single ratios are {cal['ratios']['gamma1']:.2f} (gamma1) and "
-                f"{cal['ratios']['gamma2']:.2f} (gamma2) against the paper's "
+    text.append(f"Its mixed/single ratios are {cal['ratios']['gamma1']:.2g} (gamma1) and "
+                f"{cal['ratios']['gamma2']:.2g} (gamma2) against the paper's "
                 f"{get('mixed.gamma1').value / get('hinf_alone.gamma1').value:.2f} and "
                 f"{get('mixed.gamma2').value / get('h2_alone.gamma2').value:.2f}.")
     out = " ".join(text) + "\n"

@@ -116,7 +116,7 @@ def test_record_calibrated_and_readme_table(tmp_path):
     assert lines[0].endswith("| calibrated | calibrated deviation |")
     assert "| mixed.gamma1 | 0.241 | not computed | - | - | - | 0.24 | +0.00 |" in lines
     assert "| alpha = 0.7 | not reproduced | notebook 07 |" in lines
-    assert "closest reading" in text and "1.30 (gamma1)" in text
+    assert "closest reading" in text and "1.3 (gamma1)" in text
     with pytest.raises(ValueError, match="verdict"):
         results.Claim("x", "maybe", "y")
     with pytest.raises(ValueError, match="needs hinf_alone.gamma1"):
