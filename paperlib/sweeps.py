@@ -168,11 +168,22 @@ def _pack(P: Any) -> tuple:
 def _init_worker(packed: tuple, nmeas: int, ncon: int, nz2: int, kwargs: dict[str, Any],
                  design: Callable[..., Any]) -> None:
     owner = _WORKER.pop("inherited", None)   # a forked worker's copy of the parent's
-    _WORKER.update(P=unpack_statespace(packed), nmeas=nmeas, ncon=ncon, nz2=nz2, kwargs=kwargs,
-                   design=design, synthesizer=Synthesizer() if owner is None else owner)
+    try:
+        _WORKER.update(P=unpack_statespace(packed), nmeas=nmeas, ncon=ncon, nz2=nz2,
+                       kwargs=kwargs, design=design,
+                       synthesizer=Synthesizer() if owner is None else owner)
+    except Exception as exc:  # noqa: BLE001 - a failing initializer makes multiprocessing
+        _WORKER["init_error"] = exc   # respawn workers forever: the first task raises it
+
+
+def _check_worker() -> None:
+    """Raise the worker's initialisation error in its first task (then the sweep fails)."""
+    if "init_error" in _WORKER:
+        raise RuntimeError("a sweep worker could not start") from _WORKER["init_error"]
 
 
 def _worker_task(task: tuple[float, float, float, float]) -> SweepPoint:
+    _check_worker()
     w = _WORKER
     return _evaluate(w["P"], w["nmeas"], w["ncon"], w["nz2"], *task, w["kwargs"], w["design"],
                      w["synthesizer"])
@@ -437,6 +448,7 @@ def _youla_point(P: Any, nmeas: int, ncon: int, nz2: int, poles: tuple[float, ..
 
 
 def _youla_worker(task: float) -> YoulaPoint:
+    _check_worker()
     w = _WORKER
     return _youla_point(w["P"], w["nmeas"], w["ncon"], w["nz2"], w["poles"], task,
                         w["kwargs"])
@@ -444,8 +456,11 @@ def _youla_worker(task: float) -> YoulaPoint:
 
 def _init_youla_worker(packed: tuple, nmeas: int, ncon: int, nz2: int, poles: tuple,
                        kwargs: dict[str, Any]) -> None:
-    _WORKER.update(P=_unpack(packed), nmeas=nmeas, ncon=ncon, nz2=nz2, poles=poles,
-                   kwargs=kwargs)
+    try:
+        _WORKER.update(P=unpack_statespace(packed), nmeas=nmeas, ncon=ncon, nz2=nz2,
+                       poles=poles, kwargs=kwargs)
+    except Exception as exc:  # noqa: BLE001 - see _init_worker
+        _WORKER["init_error"] = exc
 
 
 def youla_sweep(P: Any, nmeas: int, ncon: int, nz2: int, alpha1_values: Iterable[float],

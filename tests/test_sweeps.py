@@ -162,3 +162,15 @@ def test_forked_workers_inherit_the_compiled_synthesizer(monkeypatch):
     assert [p.parameter for p in pts] == [0.5, 1.0, 2.0, 4.0, 8.0]
     assert [p.status for p in pts] == ["inherited"] * 4 + ["fresh"]
     assert "inherited" not in sweeps._WORKER           # nothing kept in the parent
+
+
+def test_a_worker_that_cannot_start_fails_the_sweep_instead_of_hanging(monkeypatch):
+    """multiprocessing respawns a worker whose initializer raises, forever; the sweep's
+    workers keep the error and raise it in their first task, so the sweep fails."""
+    def broken(packed):
+        raise ValueError("cannot unpack")
+
+    monkeypatch.setattr(sweeps, "unpack_statespace", broken)
+    with pytest.raises(RuntimeError, match="a sweep worker could not start"):
+        sweeps.alpha_sweep(None, 1, 1, 1, [0.5, 1.0], processes=2, progress=False,
+                           start_method="fork")
