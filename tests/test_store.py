@@ -4,6 +4,7 @@ import pytest
 
 from paperlib.errors import InfeasibleError
 from paperlib.synthesis import DesignStore, Synthesizer, h2hinfsyn_lmi, hinfsyn_lmi
+from paperlib.paths import REPO_ROOT
 from paperlib.synthesis.store import STORE_ENV
 from test_synthesis import SGC_HINF, SGC_MIXED
 
@@ -67,6 +68,9 @@ def test_store_from_environment_and_bad_arguments(tmp_path, monkeypatch):
     assert Synthesizer().store is None
     monkeypatch.setenv(STORE_ENV, str(tmp_path / "designs"))
     assert Synthesizer().store.folder == tmp_path / "designs"
+    monkeypatch.setenv(STORE_ENV, "build/x/designs")       # relative: from the repository root
+    monkeypatch.chdir(tmp_path)
+    assert Synthesizer().store.folder == REPO_ROOT / "build" / "x" / "designs"
     monkeypatch.setenv(STORE_ENV, "  ")
     assert DesignStore.from_environment() is None
     with pytest.raises(ValueError, match="store = 'disk'"):

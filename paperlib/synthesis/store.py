@@ -43,7 +43,7 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from ..paths import STORE_ENV
+from ..paths import REPO_ROOT, STORE_ENV
 from .records import Design
 
 __all__ = ["DesignStore", "STORE_ENV", "pack_statespace", "unpack_statespace"]
@@ -118,9 +118,16 @@ class DesignStore:
 
     @classmethod
     def from_environment(cls) -> DesignStore | None:
-        """The store named by ``$PAPERLIB_DESIGN_STORE``, or None if it is unset or empty."""
+        """The store named by ``$PAPERLIB_DESIGN_STORE``, or None if it is unset or empty.
+
+        A relative folder is taken from the repository root (notebook kernels run inside
+        ``notebooks/``), as :func:`paperlib.paths.output_dir` does.
+        """
         value = os.environ.get(STORE_ENV, "").strip()
-        return cls(value) if value else None
+        if not value:
+            return None
+        path = Path(value)
+        return cls(path if path.is_absolute() else REPO_ROOT / path)
 
     def key(self, P: ct.StateSpace, nmeas: int, ncon: int, spec: Any, opts: Any) -> str:
         """Hex SHA-256 of a design's inputs (plant, dimensions, problem, options, engine)."""
