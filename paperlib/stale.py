@@ -47,8 +47,16 @@ MODEL_NOTEBOOKS = ("01", "02")
 #: its *achieved* norms move between environments although its bounds do not (measured under
 #: the second environment of ``make test-env2``: the H2 norm of the controller at
 #: alpha1 = 1 of Fig. 4, whose H2 weight is 1e-6, 0.788 against 0.722, 8.4 % of the column;
-#: the achieved index at alpha = 7.7 of the alpha search, 5.5 %).
-FIGURE_RTOL: dict[str, float] = {"04_tradeoff.csv": 0.15, "05_alpha_search.csv": 0.15}
+#: the achieved index at alpha = 7.7 of the alpha search, 5.5 %). Notebook 09: the reduced
+#: final controller's low-frequency phase, set by the free slow dipole (3.82 against 8.49
+#: degrees at 1e-3 rad/s, 11.7 against 24.8 further up: 26 % of the column; its magnitude,
+#: poles and zeros moved by less than 1 %); the payload-robust variant is refitted from the design's
+#: own T, which moves by about 4e-3, and its fitted weight, loop and step change as a whole
+#: between environments (W_T 4930 against 3760, 1/|T| 3.3e9 against 4.8e8, p 0.017 against
+#: 0.083): for that figure only the columns and their lengths are compared, its certificate
+#: ||W_T T|| < 1 is asserted in the notebook under both environments.
+FIGURE_RTOL: dict[str, float] = {"04_tradeoff.csv": 0.15, "05_alpha_search.csv": 0.15,
+                                 "09_controller.json": 0.3, "09_robust_variant.json": math.inf}
 
 
 def _numbers(value) -> list:
