@@ -98,8 +98,8 @@ def test_margins_integrator_closed_form():
 ])
 def test_margins_agree_with_python_control(num, den):
     L = ct.tf(num, den)
-    if not np.all(np.real(ct.feedback(L, 1).poles()) < 0):
-        pytest.skip("closed loop unstable")
+    # every case is a stable closed loop (margins of an unstable loop mean nothing)
+    assert np.all(np.real(ct.feedback(L, 1).poles()) < 0)
     gm, pm, sm, wpc, wgc, _ = ct.stability_margins(L)
     m = eng.loop_margins(L)
     if np.isfinite(gm) and gm > 1:
