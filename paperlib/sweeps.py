@@ -211,12 +211,26 @@ def _progress_bar(total: int, desc: str):
                 bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt}", ascii=True)
 
 
+def _check_processes(processes: object) -> None:
+    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
+        raise ValueError(f"processes = {processes!r} is out of range: allowed integer >= 1")
+
+
+def _pool(processes: int, n_tasks: int, initializer: Callable[..., None], initargs: tuple,
+          start_method: str | None):
+    """The sweeps' one worker pool: ``start_method`` (default :data:`START_METHOD`), one
+    BLAS thread per worker (:data:`WORKER_ENV` for spawned workers), at most one per task."""
+    method = START_METHOD if start_method is None else start_method
+    ctx = multiprocessing.get_context(method)
+    with _environment(WORKER_ENV if method != "fork" else {}):
+        return ctx.Pool(min(processes, n_tasks), initializer=initializer, initargs=initargs)
+
+
 def _run_tasks(P: Any, nmeas: int, ncon: int, nz2: int,
                tasks: Sequence[tuple[float, float, float, float]], processes: int,
                kwargs: dict[str, Any], progress: bool, desc: str,
                start_method: str | None) -> list[SweepPoint]:
-    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
-        raise ValueError(f"processes = {processes!r} is out of range: allowed integer >= 1")
+    _check_processes(processes)
     bar = _progress_bar(len(tasks), desc) if progress else None
     out: list[SweepPoint] = []
     try:
@@ -228,8 +242,6 @@ def _run_tasks(P: Any, nmeas: int, ncon: int, nz2: int,
                     bar.update(1)
         else:
             method = START_METHOD if start_method is None else start_method
-            ctx = multiprocessing.get_context(method)
-            env = WORKER_ENV if method != "fork" else {}
             last = None
             if method == "fork" and len(tasks) >= 2 * processes:
                 # compile before forking: the last point is designed here, and the forked
@@ -242,10 +254,8 @@ def _run_tasks(P: Any, nmeas: int, ncon: int, nz2: int,
                     bar.update(1)
                 _WORKER["inherited"] = owner
             try:
-                with _environment(env):
-                    pool = ctx.Pool(min(processes, len(tasks)), initializer=_init_worker,
-                                    initargs=(_pack(P), nmeas, ncon, nz2, kwargs,
-                                              design_function))
+                pool = _pool(processes, len(tasks), _init_worker,
+                             (_pack(P), nmeas, ncon, nz2, kwargs, design_function), method)
             finally:
                 _WORKER.pop("inherited", None)   # only the forked copies keep it
             todo = tasks if last is None else tasks[:-1]
@@ -499,14 +509,10 @@ def youla_sweep(P: Any, nmeas: int, ncon: int, nz2: int, alpha1_values: Iterable
     """
     tasks = [_weights(a)[0] for a in alpha1_values]
     poles = tuple(float(p) for p in poles)
-    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
-        raise ValueError(f"processes = {processes!r} is out of range: allowed integer >= 1")
+    _check_processes(processes)
     if processes == 1 or len(tasks) <= 1:
         return [_youla_point(P, nmeas, ncon, nz2, poles, a, design_kwargs) for a in tasks]
-    method = START_METHOD if start_method is None else start_method
-    ctx = multiprocessing.get_context(method)
-    with _environment(WORKER_ENV if method != "fork" else {}):
-        pool = ctx.Pool(min(processes, len(tasks)), initializer=_init_youla_worker,
-                        initargs=(_pack(P), nmeas, ncon, nz2, poles, design_kwargs))
+    pool = _pool(processes, len(tasks), _init_youla_worker,
+                 (_pack(P), nmeas, ncon, nz2, poles, design_kwargs), start_method)
     with pool:
         return list(pool.imap(_youla_worker, tasks, chunksize=1))

@@ -168,3 +168,15 @@ def test_constrained_form(method):
     assert out[1] <= out[0] * (1 + 1e-4)
     with pytest.raises(ValueError, match="hinf_max"):
         youla_h2hinf(SGC_MIXED, 1, 1, 3, SGC_BASIS, hinf_max=-1.0)
+
+
+def test_youla_sweep_on_two_workers_equals_the_serial_sweep():
+    from paperlib.sweeps import youla_sweep
+    poles = tuple(log_spaced_poles(4, 0.1, 100.0))
+    kw = dict(hinf_method="sampled")
+    par = youla_sweep(SGC_MIXED, 1, 1, 3, [0.3, 0.7], poles, processes=2, **kw)
+    ser = youla_sweep(SGC_MIXED, 1, 1, 3, [0.3, 0.7], poles, processes=1, **kw)
+    assert [p.alpha1 for p in par] == [0.3, 0.7]
+    assert [(p.gamma1, p.gamma2, p.index) for p in par] == \
+        [(p.gamma1, p.gamma2, p.index) for p in ser]
+    assert all(p.index is not None for p in par)
