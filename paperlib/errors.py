@@ -1,6 +1,7 @@
-"""Typed errors shared by the synthesis and verification code.
+"""Typed errors shared by the synthesis, verification and simulation code.
 
-They are re-exported by :mod:`paperlib.synthesis`, which is where users import them from.
+The synthesis errors are re-exported by :mod:`paperlib.synthesis`, which is where users
+import them from; :class:`UnstableLoopError` by :mod:`paperlib.simulation`.
 """
 from __future__ import annotations
 
@@ -44,4 +45,17 @@ class VerificationError(SynthesisError):
 
     Raised when the closed loop is unstable, an achieved norm exceeds the LMI bound by more
     than the allowed tolerance, or the certified gamma1 exceeds ``hinf_max``.
+    """
+
+
+class UnstableLoopError(RuntimeError):
+    """A closed loop to be simulated or analysed is not asymptotically stable."""
+
+
+class IllConditionedModesError(ArithmeticError):
+    """A modal decomposition is too ill-conditioned to reproduce the response it expands.
+
+    Raised by :func:`paperlib.simulation.modal_step` when the modal sum misses the known
+    initial value or slope of the step response by more than its tolerance (nearly
+    defective eigenvalues).
     """

@@ -424,6 +424,11 @@ def truth_beam(reading: Reading, n_modes: int = 8) -> ct.StateSpace:
     return beam_plant(reading.beam_params, n_modes, reading.char_eq)
 
 
+#: Weights that :func:`generalized_plant` lets a caller replace (``weights=``); W_r shapes the
+#: reference and is part of the problem statement, so it is not among them.
+OVERRIDABLE_WEIGHTS = ("W_s", "W_u", "W_T")
+
+
 def _weights(reading: Reading, e_signal: str,
              overrides: dict[str, Any] | None = None) -> dict[str, ct.StateSpace]:
     W = {
@@ -433,8 +438,9 @@ def _weights(reading: Reading, e_signal: str,
         "W_T": balanced_weight(wts.W_T(gain=reading.W_T_gain, inputs="p_tip", outputs="z_T")),
     }
     for name, sys in (overrides or {}).items():
-        if name not in ("W_u", "W_T"):
-            raise ValueError(f"weights key {name!r} is not allowed: expected 'W_u' or 'W_T'")
+        if name not in OVERRIDABLE_WEIGHTS:
+            raise ValueError(f"weights key {name!r} is not allowed: expected one of "
+                             f"{', '.join(map(repr, OVERRIDABLE_WEIGHTS))}")
         wts.check_weight(sys, name)
         Wo = ct.ss(sys)
         if Wo.ninputs != 1 or Wo.noutputs != 1:
@@ -641,16 +647,18 @@ def generalized_plant(reading: Reading | None = None,
     States: the beam's (named ``beam_y, beam_q1, ...``) then the weights' (``W_r_xb0``, ...).
     For the default reading: 6 beam + 3 W_r + 2 W_s + 2 W_T = 13 states.
 
-    ``weights`` optionally replaces ``W_u`` and/or ``W_T`` (keys "W_u", "W_T"; stable,
-    proper SISO systems, :func:`paperlib.weights.check_weight`) for design variants, e.g. a
-    ``W_T`` refitted to a payload range or a high-pass ``W_u`` (notebook 09).
+    ``weights`` optionally replaces ``W_s``, ``W_u`` and/or ``W_T`` (keys
+    :data:`OVERRIDABLE_WEIGHTS`; stable, proper SISO systems,
+    :func:`paperlib.weights.check_weight`) for design variants, e.g. a ``W_T`` refitted to a
+    payload range, a high-pass ``W_u`` (notebook 09) or a ``W_s`` with its pole moved
+    (notebook 06).
 
     Raises
     ------
     TypeError
         If ``reading`` is not a Reading.
     ValueError
-        If a ``weights`` key is not "W_u"/"W_T" or a weight is not stable, proper and SISO.
+        If a ``weights`` key is not in :data:`OVERRIDABLE_WEIGHTS` or a weight is not stable, proper and SISO.
     """
     reading = Reading() if reading is None else reading
     if not isinstance(reading, Reading):

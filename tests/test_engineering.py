@@ -219,7 +219,12 @@ def test_generalized_plant_weight_override():
     w = np.array([1.0, 1e4])
     z_u = np.asarray(gp.P["z_u", "u"](1j * w)).ravel()
     assert np.allclose(np.abs(z_u), np.abs(np.asarray(W_u(1j * w)).ravel()), rtol=1e-6)
-    with pytest.raises(ValueError, match="W_s"):
-        generalized_plant(Reading(), weights={"W_s": W_u})
+    with pytest.raises(ValueError, match="'W_r' is not allowed"):
+        generalized_plant(Reading(), weights={"W_r": W_u})
+    # a replaced W_s (pole moved, notebook 06): open loop, n -> z_s is -sigma_n W_s
+    from paperlib import weights as wts
+    W_s = wts.W_s(pole=3e-4)
+    z_s = np.asarray(generalized_plant(Reading(), weights={"W_s": W_s}).P["z_s", "n"](1j * w))
+    assert np.allclose(z_s.ravel(), -np.asarray(W_s(1j * w)).ravel(), rtol=1e-9)
     with pytest.raises(ValueError, match="not stable"):
         generalized_plant(Reading(), weights={"W_T": ct.tf([1.0], [1.0, -1.0])})
