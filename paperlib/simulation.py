@@ -247,6 +247,14 @@ class ModalStep:
                                         @ self.amplitudes)
         return self.steady + out.reshape(t.shape)
 
+    def slow_part(self, t, w_max: float) -> np.ndarray:
+        """``sum a_i exp(lam_i t)`` over the modes with ``|lam_i| < w_max`` [rad/s] only, at
+        the times ``t`` [s]: the tail a slow dipole leaves, without the flexible modes'
+        ringing."""
+        slow = np.abs(self.poles) < w_max
+        part = ModalStep(self.setpoint, 0.0, self.poles[slow], self.amplitudes[slow])
+        return part(t)
+
     def envelope(self, t) -> np.ndarray:
         """``sum_i |a_i| exp(Re(lam_i) t)`` [m]: non-increasing in t and, by the triangle
         inequality, a bound of ``|y(tau) - steady|`` for every ``tau >= t``."""
@@ -474,7 +482,7 @@ class Dipoles:
 
 
 def slow_dipoles(cl, output: str | int = "p_tip", w_max: float = 0.1,
-                 setpoint: float = 1.0) -> Dipoles:
+                 setpoint: float = 1.0, zeros=None) -> Dipoles:
     """Closed-loop poles with ``|lam| < w_max`` and their nearest zeros of input -> output.
 
     Parameters
@@ -487,6 +495,13 @@ def slow_dipoles(cl, output: str | int = "p_tip", w_max: float = 0.1,
         Largest pole magnitude counted as slow [rad/s], > 0.
     setpoint : float
         Step size for the amplitudes.
+    zeros : array_like, optional
+        Candidate zeros [rad/s] (default: the zeros of input -> output). In the 1-DOF loop
+        the zeros of r -> p_tip are those of the reference filter, the beam and K, and K's
+        (``K.zeros()``) are computed more accurately from the smaller system: the closed
+        loop's near-coincident slow poles make its own zero computation lose about five
+        digits there (measured 4e-8 against 3e-3 on the beam), which a cancelling pre-filter
+        inherits as a residue.
 
     Returns
     -------
@@ -510,7 +525,9 @@ def slow_dipoles(cl, output: str | int = "p_tip", w_max: float = 0.1,
         raise ValueError(f"w_max = {w_max!r} is out of range: allowed finite > 0")
     ms = modal_step(cl, output, setpoint)
     sys = ct.ss(cl)
-    zeros = list(np.atleast_1d(sys[_output_index(sys, output), 0].zeros()))
+    if zeros is None:
+        zeros = sys[_output_index(sys, output), 0].zeros()
+    zeros = list(np.atleast_1d(np.asarray(zeros, dtype=complex)))
     slow = np.flatnonzero(np.abs(ms.poles) < w_max)
     pz = []
     for i in slow[np.argsort(np.abs(ms.poles[slow]))]:

@@ -178,8 +178,12 @@ NOTEBOOK_PARAMETERS: dict[str, dict[str, Check]] = {
                         "progress": _bool},
     "06_time_simulation": {"lyapunov_scale": _real(1e-3, 1e3), "weights": _weights,
                            "t_final": _real(1e-3, 1e4), "n_time": _int(2, 10_000_000),
-                           "n_modes_truth": _int(1, 40), "masses": _reals(0.0, 5.0),
-                           "t_final_long": _real(1e-3, 1e5), "n_time_long": _int(2, 10_000_000)},
+                           "n_modes_truth": _int(2, 40), "overlay_masses": _reals(0.0, 0.5),
+                           "masses": _reals(0.0, 5.0), "settling_bands": _reals(1e-6, 0.5),
+                           "settling_dt": _real(1e-5, 0.1), "dipole_w_max": _real(1e-6, 10.0),
+                           # 1e-4 and below: the engine's PBH check wrongly calls the stable
+                           # W_s mode undetectable (the engine issue); 3e-4 is measured to work
+                           "ws_pole_variant": _real(3e-4, 1.0), "t_tail": _real(20.0, 1e5)},
     "07_reproduction": {"wide_search": _bool, "processes": _PROCESSES, "m_erratum": _PAYLOAD,
                         "calibration_wide": _bool},
     "08_true_tradeoff": {"n_points": _int(2, 1001), "youla_alpha1": _reals(0.0, 1.0),
@@ -213,6 +217,13 @@ def _on_alpha1_grid(p: Mapping[str, Any]) -> None:
                          f"{grid[0]:g}, {grid[1]:g}, ..., {grid[-1]:g})")
 
 
+def _needs_design_payload(p: Mapping[str, Any]) -> None:
+    """Notebook 06 builds its dipole pre-filter from the design payload's loop (0.25 kg)."""
+    if not any(abs(m - 0.25) < 1e-12 for m in p["overlay_masses"]):
+        raise ValueError(f"overlay_masses = {p['overlay_masses']!r} is out of range: allowed "
+                         "a list that contains the design payload 0.25")
+
+
 #: Checks that relate two parameters of a notebook (run after the single checks).
 NOTEBOOK_RELATIONS: dict[str, tuple[Callable[[Mapping[str, Any]], None], ...]] = {
     "01_modelling": (_order("n_modes", "n_modes_reference"),),
@@ -221,7 +232,7 @@ NOTEBOOK_RELATIONS: dict[str, tuple[Callable[[Mapping[str, Any]], None], ...]] =
     "03_single_objective": (_order("w_min", "w_max"),),
     "04_pareto_sweep": (_on_alpha1_grid,),
     "05_alpha_search": (_order("alpha_min_index", "alpha_max_index"),),
-    "06_time_simulation": (_order("t_final", "t_final_long"),),
+    "06_time_simulation": (_order("t_final", "t_tail"), _needs_design_payload),
     "08_true_tradeoff": (_order("pole_low", "pole_high"),),
     "09_engineering": (_order("wu_zero", "wu_pole"), _order("dt", "t_final")),
 }

@@ -190,7 +190,7 @@ def git_status():
 
 
 def test_parameter_run_outside_reproduce_leaves_the_repository_unchanged(tmp_path):
-    """papermill with another lyapunov_scale (the issue's case) writes to build/scratch only."""
+    """papermill with another parameter (a truth model with 8 modes) writes to build/scratch only."""
     import papermill
 
     before = git_status()
@@ -198,7 +198,7 @@ def test_parameter_run_outside_reproduce_leaves_the_repository_unchanged(tmp_pat
     env.pop("MPLBACKEND", None)
     out = tmp_path / "06.ipynb"
     code = ("import papermill, sys; papermill.execute_notebook(sys.argv[1], sys.argv[2], "
-            "parameters={'lyapunov_scale': 2.0}, cwd=sys.argv[3], kernel_name='python3', "
+            "parameters={'n_modes_truth': 8}, cwd=sys.argv[3], kernel_name='python3', "
             "progress_bar=False)")
     subprocess.run([sys.executable, "-c", code, str(paths.NOTEBOOKS_DIR / "06_time_simulation.ipynb"),
                     str(out), str(paths.NOTEBOOKS_DIR)], env=env, check=True, timeout=600)

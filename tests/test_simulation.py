@@ -223,6 +223,10 @@ def test_dipole_prefilter_cancels_the_slow_dipole():
     assert dp.poles.size == 2 and np.all(np.abs(dp.poles - dp.zeros) < 0.02)
     F = dipole_prefilter(dp)
     assert float(np.real(F.dcgain())) == pytest.approx(1.0, rel=1e-12)
+    tt = np.linspace(0.0, 500.0, 501)
+    slow_tail = modal_step(cl, output=0).slow_part(tt, 0.1)
+    np.testing.assert_allclose(slow_tail, 0.12 * (np.exp(-0.01 * tt) - np.exp(-0.02 * tt)),
+                               atol=1e-12)
     filtered = modal_step(ct.ss(ct.series(F, cl)), output=0)
     slow = np.abs(filtered.poles) < 0.1
     # the slow modes are still states of the series connection but no longer reach y
