@@ -317,6 +317,13 @@ def publish(layout: Layout, notebooks: Sequence[Path]) -> list[str]:
 DEPENDS: dict[str, tuple[str, ...]] = {"07": ("03", "04", "05")}
 #: Notebooks executed at the same time (the reference machine has 2 cores).
 LANES = 2
+#: Time budgets of ``make reproduce`` on a quiet 2-core machine with a ready venv [s]
+#: (the performance issue): notebooks 01-07 together, each notebook added later on its own
+#: (its wall time inside the run), and the whole run. ``tests/benchmark_speed.py`` prints
+#: every measured time beside its budget; nothing enforces them at run time.
+BUDGET_CORE = 60.0
+BUDGETS: dict[str, float] = {"08": 45.0, "09": 30.0}
+BUDGET_TOTAL = 120.0
 
 
 def _prefix(nb: Path) -> str:

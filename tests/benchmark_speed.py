@@ -68,15 +68,25 @@ def reproduce_once() -> tuple[dict[str, float], float, float]:
 
 
 def bench_reproduce(runs: int) -> None:
+    from paperlib.reproduce import BUDGET_CORE, BUDGET_TOTAL, BUDGETS
+
     results = [reproduce_once() for _ in range(runs)]
     names = sorted(results[0][0])
-    print(f"make reproduce, {runs} run(s) on a fresh clone, median [s] (runs):")
+    print(f"make reproduce, {runs} run(s) on a fresh clone, median [s] (runs), budget:")
     for name in names:
         vals = [r[0][name] for r in results]
-        print(f"  {name:28s} {np.median(vals):6.1f}   ({', '.join(f'{v:.1f}' for v in vals)})")
+        budget = BUDGETS.get(name[:2])
+        note = "" if budget is None else f"   budget {budget:g} s: " + (
+            "within" if np.median(vals) <= budget else "OVER")
+        print(f"  {name:28s} {np.median(vals):6.1f}   ({', '.join(f'{v:.1f}' for v in vals)})"
+              + note)
+    core = [sum(t for k, t in r[0].items() if k[:2] <= "07") for r in results]
+    print(f"  {'notebooks 01-07, summed':28s} {np.median(core):6.1f}   (the 2-lane run overlaps "
+          f"them; budget {BUDGET_CORE:g} s for their run)")
     walls, cpus = [r[1] for r in results], [r[2] for r in results]
     print(f"  {'total (wall, 2 lanes)':28s} {np.median(walls):6.1f}   "
-          f"({', '.join(f'{v:.1f}' for v in walls)}); CPU {np.median(cpus):.0f} s")
+          f"({', '.join(f'{v:.1f}' for v in walls)}); CPU {np.median(cpus):.0f} s; budget "
+          f"{BUDGET_TOTAL:g} s: {'within' if np.median(walls) <= BUDGET_TOTAL else 'OVER'}")
 
 
 def bench_designs(runs: int) -> None:
