@@ -37,6 +37,9 @@ from paperlib.validate import check_columns as _check_columns
 
 __all__ = [
     "frequency_response",
+    "transmission_zeros",
+    "ZERO_POLISH_STEPS",
+    "ZERO_POLISH_MAX_STEP",
     "STABILITY_RTOL",
     "STABILITY_ROUNDOFF_FACTOR",
     "EIG_ERROR_SAFETY",
@@ -1010,3 +1013,76 @@ def verify(P, K, nz_inf: int | None = None, nz2: int | None = None,
         robustly_stable=bool(stable and damping >= robust_rtol),
         least_damping=damping, robust_rtol=robust_rtol,
     )
+
+
+#: Newton steps of :func:`transmission_zeros`.
+ZERO_POLISH_STEPS = 4
+#: Largest relative move of a zero under polishing (a larger Newton step is refused, so a
+#: zero cannot jump to a neighbour).
+ZERO_POLISH_MAX_STEP = 1e-3
+
+
+def transmission_zeros(sys) -> np.ndarray:
+    """Finite zeros of a SISO system, each polished by Newton steps on the transfer function.
+
+    The pencil (QZ) zeros of a poorly balanced realization can be far less accurate than the
+    zeros are conditioned: on the 10-mode beam, 1e-15 relative noise on A moved the pencil
+    zeros of u -> p_tip by up to 1e-5 relative, the polished ones by 1e-13. Each pencil zero
+    z is refined by ``z <- z - G(z) / G'(z)``, ``G(s) = C (sI - A)^-1 B + D`` and
+    ``G'(s) = -C (sI - A)^-2 B`` on the diagonally balanced realization, for up to
+    :data:`ZERO_POLISH_STEPS` steps; a step is kept only if it lowers ``|G|`` and moves z by
+    less than :data:`ZERO_POLISH_MAX_STEP` relative, so a zero never gets worse or swaps.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or TransferFunction
+        SISO, continuous or discrete time.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex zeros, in the order of ``sys.zeros()``.
+
+    Raises
+    ------
+    ValueError
+        If ``sys`` is not SISO.
+
+    Examples
+    --------
+    >>> import control
+    >>> z = transmission_zeros(control.tf([1.0, 3.0], [1.0, 2.0, 5.0]))
+    >>> [round(complex(x).real, 12) for x in z]
+    [-3.0]
+    """
+    ss = ct.ss(sys)
+    if ss.ninputs != 1 or ss.noutputs != 1:
+        raise ValueError(f"sys must be SISO, got {ss.ninputs} inputs and {ss.noutputs} outputs")
+    z0 = np.atleast_1d(np.asarray(ss.zeros(), dtype=complex))
+    A, B, C, D = (np.asarray(getattr(ss, k), dtype=float) for k in "ABCD")
+    if A.shape[0]:
+        _, (sc, _) = sla.matrix_balance(A, permute=False, separate=True)
+        A, B, C = A * sc[None, :] / sc[:, None], B / sc[:, None], C * sc[None, :]
+    return np.array([_polish_zero(A, B[:, 0], C[0], float(D[0, 0]), z) for z in z0],
+                    dtype=complex)
+
+
+def _polish_zero(A, b, c, d, z: complex) -> complex:
+    if not np.isfinite(z) or A.shape[0] == 0:
+        return z
+    eye = np.eye(A.shape[0])
+    x = np.linalg.solve(z * eye - A, b)
+    g = complex(c @ x + d)
+    for _ in range(ZERO_POLISH_STEPS):
+        dg = complex(-c @ np.linalg.solve(z * eye - A, x))
+        if dg == 0 or g == 0:
+            break
+        zn = z - g / dg
+        if not abs(zn - z) <= ZERO_POLISH_MAX_STEP * max(abs(z), np.finfo(float).tiny):
+            break
+        xn = np.linalg.solve(zn * eye - A, b)
+        gn = complex(c @ xn + d)
+        if not abs(gn) < abs(g):
+            break
+        z, x, g = zn, xn, gn
+    return z

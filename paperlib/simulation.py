@@ -21,7 +21,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .errors import IllConditionedModesError, UnstableLoopError
-from .norms import is_stable, spectral_abscissa
+from .norms import is_stable, spectral_abscissa, transmission_zeros
 from .plant import Reading, design_beam, truth_beam
 
 __all__ = ["UnstableLoopError", "IllConditionedModesError", "closed_loop_tracking",
@@ -496,12 +496,10 @@ def slow_dipoles(cl, output: str | int = "p_tip", w_max: float = 0.1,
     setpoint : float
         Step size for the amplitudes.
     zeros : array_like, optional
-        Candidate zeros [rad/s] (default: the zeros of input -> output). In the 1-DOF loop
-        the zeros of r -> p_tip are those of the reference filter, the beam and K, and K's
-        (``K.zeros()``) are computed more accurately from the smaller system: the closed
-        loop's near-coincident slow poles make its own zero computation lose about five
-        digits there (measured 4e-8 against 3e-3 on the beam), which a cancelling pre-filter
-        inherits as a residue.
+        Candidate zeros [rad/s]; default: the zeros of input -> output, polished
+        (:func:`paperlib.norms.transmission_zeros`). The pencil zeros alone were off by
+        1.3e-5 relative at the beam loop's slow dipole (against the polished ones and K's
+        own), and a cancelling pre-filter inherits such an error as a residue.
 
     Returns
     -------
@@ -526,7 +524,7 @@ def slow_dipoles(cl, output: str | int = "p_tip", w_max: float = 0.1,
     ms = modal_step(cl, output, setpoint)
     sys = ct.ss(cl)
     if zeros is None:
-        zeros = sys[_output_index(sys, output), 0].zeros()
+        zeros = transmission_zeros(sys[_output_index(sys, output), 0])
     zeros = list(np.atleast_1d(np.asarray(zeros, dtype=complex)))
     slow = np.flatnonzero(np.abs(ms.poles) < w_max)
     pz = []

@@ -304,13 +304,33 @@ def multiplicative_error(G_true, G_design, omega: Iterable[float],
     return np.where(gd == 0, np.inf, err)
 
 
+#: Significant digits of :func:`critical_frequencies`: grids refined around them
+#: (:func:`frequency_grid`) are then the same on every machine. Transmission zeros computed
+#: under another BLAS kernel differ in their last digits, which moved refined grid points and
+#: the figure values next to them (notebook 02's 02_WT_cover); a 1e-6 relative shift of a
+#: centre is far below the local spacing ``2 width / n_local`` (2.5e-4 by default).
+CRITICAL_DIGITS = 6
+
+
 def critical_frequencies(*systems, max_damping: float = 0.2) -> np.ndarray:
     """Natural frequencies of the lightly damped poles and zeros of the given systems [rad/s].
 
     Returns ``|p|`` for every pole or transmission zero (of the SISO channel u -> p_tip when the
     system has that input/output, otherwise of ``sys[0, 0]``) with ``Im p > 0`` and damping
-    ``-Re p / |p| < max_damping``, sorted and de-duplicated. A grid must contain these points:
-    at a damping of 0.005 a resonance peak is a fraction 0.01 of its frequency wide.
+    ``-Re p / |p| < max_damping``, rounded to :data:`CRITICAL_DIGITS` significant digits,
+    sorted and de-duplicated. A grid must contain these points: at a damping of 0.005 a
+    resonance peak is a fraction 0.01 of its frequency wide.
+
+    The zeros are polished by Newton steps on the transfer function itself
+    (:func:`paperlib.norms.transmission_zeros`): the pencil method alone gave the 8-mode truth model's lightly
+    damped zeros to only about 1e-6 (they moved by up to 2.8e-6 relative between numerical
+    environments, its poles by 2e-14), more than :data:`CRITICAL_DIGITS` absorbs.
+
+    Examples
+    --------
+    >>> import control
+    >>> critical_frequencies(control.tf([1.0], [1.0, 0.02, 2.0])).tolist()   # sqrt(2)
+    [1.41421]
     """
     freqs: list[float] = []
     for sys in systems:
@@ -318,12 +338,12 @@ def critical_frequencies(*systems, max_damping: float = 0.2) -> np.ndarray:
             sub = sys["p_tip", "u"]
         except (KeyError, ValueError, IndexError, TypeError):
             sub = sys[0, 0]
-        roots = np.concatenate([np.atleast_1d(sub.poles()), np.atleast_1d(sub.zeros())])
+        roots = np.concatenate([np.atleast_1d(sub.poles()), norms.transmission_zeros(sub)])
         for r in roots:
             r = complex(r)
             if r.imag > 0 and -r.real / abs(r) < max_damping:
                 freqs.append(abs(r))
-    return np.unique(np.round(np.asarray(freqs, dtype=float), 12))
+    return np.unique([float(f"{w:.{CRITICAL_DIGITS - 1}e}") for w in freqs])
 
 
 def frequency_grid(w_min: float, w_max: float, n: int = 2000,

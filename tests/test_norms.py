@@ -931,3 +931,44 @@ def test_frequency_response_static_gain_transfer_function_and_bad_input():
         norms.frequency_response(tf, [np.nan])
     with pytest.raises(ValueError, match="continuous-time"):
         norms.frequency_response(ct.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], dt=0.1), [1.0])
+
+
+def test_transmission_zeros_polished_to_the_closed_form():
+    """Known zeros (two lightly damped pairs) of a badly scaled realization: the polished
+    zeros match them to 1e-10 relative and never move further than the pencil's."""
+    import control as ct_
+
+    from paperlib.norms import transmission_zeros
+
+    zeros = [complex(-0.005 * w, w * np.sqrt(1 - 0.005**2)) for w in (5000.0, 9000.0)]
+    zeros = zeros + [z.conjugate() for z in zeros]
+    poles = [-1e3, -3e3, -1e4, -2e4, -3e4]
+    G = ct_.ss(ct_.zpk(zeros, poles, 1e10))
+    T = np.diag(np.logspace(-4, 4, G.nstates))
+    bad = ct_.ss(np.linalg.solve(T, G.A @ T), np.linalg.solve(T, G.B), G.C @ T, G.D)
+    got = transmission_zeros(bad)
+    raw = np.asarray(bad.zeros())
+    for z in zeros:
+        i = int(np.argmin(np.abs(got - z)))
+        assert abs(got[i] - z) <= 1e-10 * abs(z)
+        assert abs(got[i] - z) <= abs(raw[int(np.argmin(np.abs(raw - z)))] - z) + 1e-12 * abs(z)
+
+
+def test_transmission_zeros_of_the_beam_do_not_move_with_round_off():
+    import control as ct_
+
+    from paperlib.beam import BeamParams, plant
+    from paperlib.norms import transmission_zeros
+
+    sub = plant(BeamParams(m=0.0, zeta=0.005), n_modes=10)["p_tip", "u"]
+    ref = transmission_zeros(sub)
+    rng = np.random.default_rng(1)
+    A = np.asarray(sub.A) * (1 + 1e-15 * rng.standard_normal(sub.A.shape))
+    noisy = transmission_zeros(ct_.ss(A, sub.B, sub.C, sub.D))
+    moved = [np.min(np.abs(noisy - z)) / abs(z) for z in ref]
+    assert ref.size == noisy.size and max(moved) < 1e-11, max(moved)
+    # the pencil zeros alone move by about 1e-5 here (what the polishing is for)
+    raw0, raw1 = np.asarray(sub.zeros()), np.asarray(ct_.ss(A, sub.B, sub.C, sub.D).zeros())
+    assert max(np.min(np.abs(raw1 - z)) / abs(z) for z in raw0) > 1e-9
+    with pytest.raises(ValueError, match="SISO"):
+        transmission_zeros(ct_.rss(2, 2, 1))

@@ -194,3 +194,19 @@ def test_critical_frequencies_of_lightly_damped_mode():
     sys = control.ss(control.tf([wn**2], [1.0, 2 * zeta * wn, wn**2]), inputs="u", outputs="p_tip")
     np.testing.assert_allclose(w.critical_frequencies(sys), [wn], rtol=1e-12)
     assert w.critical_frequencies(w.T_id()).size == 0  # real poles only
+
+
+def test_critical_frequencies_do_not_move_with_round_off():
+    """1e-13 relative noise on the beam's A (round-off of another BLAS kernel) leaves the
+    refinement centres, and so the grids built on them, bitwise unchanged."""
+    from paperlib.plant import Reading, design_beam
+
+    beam = design_beam(Reading())
+    ref = w.critical_frequencies(beam)
+    assert ref.size >= 2 and np.all(ref == np.array([float(f"{x:.5e}") for x in ref]))
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        A = np.asarray(beam.A) * (1 + 1e-13 * rng.standard_normal(beam.A.shape))
+        noisy = control.ss(A, beam.B, beam.C, beam.D, inputs=beam.input_labels,
+                           outputs=beam.output_labels)
+        np.testing.assert_array_equal(w.critical_frequencies(noisy), ref)
