@@ -47,6 +47,7 @@ from __future__ import annotations
 import time
 import warnings
 from dataclasses import dataclass
+from functools import partial
 
 import control as ct
 import cvxpy as cp
@@ -873,12 +874,33 @@ def _outer_factor(w: np.ndarray) -> np.ndarray:
     return np.exp(np.fft.ifft(Y) * M)
 
 
+def _h2_terms(fd: _FrequencyData, a2: float, d: float):
+    """The H2 channel's share (A, B, C) of the pointwise quadratic ``A |R|^2 + 2 Re(conj(R) B)
+    + C`` in ``Q = d + R``: its strictly proper part ``S1 + d (H - H(inf)) + R H``, which
+    decays for every d (written with Q itself, each term would diverge like omega^2)."""
+    S0 = fd.S1 + d * (fd.H - fd.Hinf[None])
+    w = a2 * fd.jacobian
+    return (w * np.sum(np.abs(fd.H) ** 2, axis=(1, 2)),
+            w * np.sum(S0 * np.conj(fd.H), axis=(1, 2)),
+            w * np.sum(np.abs(S0) ** 2, axis=(1, 2)))
+
+
+def _wiener_hopf(fd: _FrequencyData, A: np.ndarray, B: np.ndarray, C: np.ndarray, d: float):
+    """min over stable R of the grid mean of ``A |R|^2 + 2 Re(conj(R) B) + C`` (spectral
+    factor and causal projection); returns (value, Q = d + R on the grid)."""
+    # A = jacobian x (bounded weight): the jacobian's outer factor (s + a)/sqrt(2a) has a pole
+    # at z = 1 (omega = inf) and is known exactly; the cepstrum is taken of the rest only
+    Om = fd.jacobian_factor * _outer_factor(np.maximum(A / fd.jacobian, 1e-300))
+    h = B / np.conj(Om)
+    hp = _causal_part(h)
+    value = float(np.mean(C) - np.mean(np.abs(hp) ** 2))
+    return value, d - hp / Om
+
+
 def _weighted_h2_min(fd: _FrequencyData, lam: np.ndarray, V: np.ndarray, a1: float,
                      a2: float, d: float):
     """min over stable Q of ``a1 sum_j lam_j ||F_j V_j||^2 + a2 ||S - S(inf)||_2^2`` with
     Q(inf) replaced by the free number d. Returns (value, Q on the grid)."""
-    # Q = d + R: the H2 channel's strictly proper part is S1 + d (H - H(inf)) + R H, which
-    # decays for every d (written with Q itself, each term would diverge like omega^2)
     M = lam.shape[0]
     A = np.zeros(M)
     B = np.zeros(M, dtype=complex)
@@ -891,40 +913,36 @@ def _weighted_h2_min(fd: _FrequencyData, lam: np.ndarray, V: np.ndarray, a1: flo
         B += w * np.sum(fv * np.conj(gv), axis=1)
         C += w * np.sum(np.abs(fv) ** 2, axis=1)
     if a2 > 0:
-        S0 = fd.S1 + d * (fd.H - fd.Hinf[None])
-        w = a2 * fd.jacobian
-        A += w * np.sum(np.abs(fd.H) ** 2, axis=(1, 2))
-        B += w * np.sum(S0 * np.conj(fd.H), axis=(1, 2))
-        C += w * np.sum(np.abs(S0) ** 2, axis=(1, 2))
-    # A = jacobian x (bounded weight): the jacobian's outer factor (s + a)/sqrt(2a) has a pole
-    # at z = 1 (omega = inf) and is known exactly; the cepstrum is taken of the rest only
-    Om = fd.jacobian_factor * _outer_factor(np.maximum(A / fd.jacobian, 1e-300))
-    h = B / np.conj(Om)
-    hp = _causal_part(h)
-    value = float(np.mean(C) - np.mean(np.abs(hp) ** 2))
-    return value, d - hp / Om
+        A2, B2, C2 = _h2_terms(fd, a2, d)
+        A, B, C = A + A2, B + B2, C + C2
+    return _wiener_hopf(fd, A, B, C, d)
 
 
-def _dual_value(fd: _FrequencyData, lam, V, a1, a2, strictly_proper: bool):
-    """The dual function at (lam, V), minimised over Q (and over Q(inf) where it is free)."""
+def _over_feedthrough(fd: _FrequencyData, evaluate, a2: float, strictly_proper: bool):
+    """``evaluate(d)`` (value, Q) minimised over Q(inf) = d where it is free, at the d that
+    cancels the H2 channel's feedthrough otherwise ((inf, None) if none does)."""
     if a2 == 0 or not np.any(fd.Hinf):
-        d = 0.0
-    elif strictly_proper:
+        return evaluate(0.0)
+    if strictly_proper:
         # the value is a convex quadratic in d and the minimiser Q affine in d: three
         # evaluations give both at the best d
-        (f0, q0), (f1, q1), (f2, q2) = (_weighted_h2_min(fd, lam, V, a1, a2, x)
-                                        for x in (-1.0, 0.0, 1.0))
+        (f0, q0), (f1, q1), (f2, q2) = (evaluate(x) for x in (-1.0, 0.0, 1.0))
         curv = f0 + f2 - 2 * f1
         d = -(f2 - f0) / (2 * curv) if curv > 0 else 0.0
         value = f1 + d * (f2 - f0) / 2 + d * d * curv / 2
         Q = q1 + d * (q2 - q0) / 2 + d * d * (q0 + q2 - 2 * q1) / 2
         return float(value), Q
-    else:
-        # the H2 channel's feedthrough S1inf + Q(inf) Hinf must vanish
-        d = float(np.linalg.lstsq(fd.Hinf.reshape(-1, 1), -fd.S1inf.reshape(-1), rcond=None)[0][0])
-        if np.linalg.norm(fd.S1inf + d * fd.Hinf) > 1e-12 * max(np.linalg.norm(fd.S1inf), 1.0):
-            return float("inf"), None
-    return _weighted_h2_min(fd, lam, V, a1, a2, d)
+    # the H2 channel's feedthrough S1inf + Q(inf) Hinf must vanish
+    d = float(np.linalg.lstsq(fd.Hinf.reshape(-1, 1), -fd.S1inf.reshape(-1), rcond=None)[0][0])
+    if np.linalg.norm(fd.S1inf + d * fd.Hinf) > 1e-12 * max(np.linalg.norm(fd.S1inf), 1.0):
+        return float("inf"), None
+    return evaluate(d)
+
+
+def _dual_value(fd: _FrequencyData, lam, V, a1, a2, strictly_proper: bool):
+    """The dual function at (lam, V), minimised over Q (and over Q(inf) where it is free)."""
+    return _over_feedthrough(fd, partial(_weighted_h2_min, fd, lam, V, a1, a2), a2,
+                             strictly_proper)
 
 
 def _grid_center(AG: np.ndarray) -> float:
@@ -1006,13 +1024,29 @@ def mixed_lower_bound(P, nmeas: int, ncon: int, nz2: int,
     M = 2 ** grid_exponent
     fd = _frequency_data(parts, cc, nzi, nz2, M, a)
     lam, V = _initial_dual(fd, design, cc, a1, M)
-    best, best_vars, it = -np.inf, (lam, V), 0
+    best, (lam_b, V_b, _), it = _dual_ascent(fd, lam, V, a1, a2, h2_strictly_proper,
+                                             iterations, step)
+    best_vars = (lam_b, V_b)
+    coarse = _coarse_value(P, nmeas, ncon, nzi, nz2, parts, cc, a, M, best_vars, a1, a2,
+                           h2_strictly_proper)
+    return YoulaLowerBound(value=float(best), coarse_value=float(coarse),
+                           grid_change=float(abs(best - coarse) / abs(best)) if best else 0.0,
+                           grid_points=M, center=a, iterations=it, weights=(a1, a2),
+                           wall_time=time.perf_counter() - t_start)
+
+
+def _dual_ascent(fd: _FrequencyData, lam: np.ndarray, V: np.ndarray, a1: float, a2: float,
+                 strictly_proper: bool, iterations: int, step: float):
+    """Exponentiated-gradient ascent of the gridded dual in lambda (V: the top right singular
+    directions at each step's Q). Returns (best value, (lam, V, Q) there, steps taken); the
+    value is -inf and Q None when no Q(inf) makes the H2 norm finite."""
+    best, best_vars, it = -np.inf, (lam, V, None), 0
     for it in range(iterations + 1):
-        val, Q = _dual_value(fd, lam, V, a1, a2, h2_strictly_proper)
+        val, Q = _dual_value(fd, lam, V, a1, a2, strictly_proper)
         if Q is None:
             break
         if val > best:
-            best, best_vars = val, (lam, V)
+            best, best_vars = val, (lam, V, Q)
         if a1 == 0 or it == iterations:
             break
         F = fd.F1 + Q[:, None, None] * fd.G
@@ -1021,12 +1055,7 @@ def mixed_lower_bound(P, nmeas: int, ncon: int, nz2: int,
         lam = np.maximum(lam / lam.sum(), 1e-300)
         lam = lam / lam.sum()
         V = _top_directions(F)[1]
-    coarse = _coarse_value(P, nmeas, ncon, nzi, nz2, parts, cc, a, M, best_vars, a1, a2,
-                           h2_strictly_proper)
-    return YoulaLowerBound(value=float(best), coarse_value=float(coarse),
-                           grid_change=float(abs(best - coarse) / abs(best)) if best else 0.0,
-                           grid_points=M, center=a, iterations=it, weights=(a1, a2),
-                           wall_time=time.perf_counter() - t_start)
+    return best, best_vars, it
 
 
 def _initial_dual(fd: _FrequencyData, design: YoulaDesign | None, cc: CentralController,
