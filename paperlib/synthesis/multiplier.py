@@ -33,13 +33,17 @@ quadratic in d minimised in closed form. Nothing is regularised:
   the H-inf channel contributes no feedthrough): with ``alpha2 = 0`` the problem is a
   singular (cheap-control) one and :func:`certified_lower_bound` refuses it;
 - the filter equation is singular when some modes are not excited by w (the beam: none of
-  its states is driven by w, and its rigid-body pair sits at s = 0). Those modes carry no
-  estimation error: the error covariance vanishes on them, Y is supported on the subspace
-  reachable from the noise (``B1 (I - D21' (D21 D21')^-1 D21)`` under ``A - B1 D21'
-  (D21 D21')^-1 C2``), and the equation is solved there only. That Y is the limit of the
-  regularised filters (fictitious noise raises the cost: it adds nonnegative terms, so it
-  would give an upper, not a lower, value); the infimum over K is not attained when such a
-  mode is on the imaginary axis, but it is the value computed.
+  its states is driven by w, and its rigid-body pair sits at s = 0). Such a mode that is
+  not unstable carries no estimation error: the maximal (almost stabilizing) solution Y
+  vanishes on it. The modes not reachable from the noise (``B1 (I - D21' (D21 D21')^-1
+  D21)`` under ``A - B1 D21' (D21 D21')^-1 C2``) with real part <= :data:`AXIS_RTOL` times
+  the largest pole are split off (an invariant subspace of the transposed filter matrix)
+  and the equation is solved, with its stabilizing solution, on the rest (the reachable and
+  the unstable modes). The result solves the full equation, so it is at most the maximal
+  solution, and the value ``J`` grows with Y: whatever the tolerance classifies, the value
+  is not above the infimum (a mode misclassified as stable only lowers it). Regularising
+  instead (fictitious noise) would add nonnegative terms and raise the value: an upper, not
+  a lower, number. The infimum is not attained when such a mode is on the imaginary axis.
 
 Direction of every approximation: the Riccati solutions are refined by one Newton
 (Kleinman) step each and the bound is lowered by the change that step made
@@ -81,6 +85,11 @@ RESIDUAL_RTOL = 1e-7
 #: Relative singular value below which a direction is outside the noise-reachable subspace.
 REACH_RTOL = 1e-9
 
+#: Unreachable modes with real part below this times the largest pole magnitude get no
+#: filter error (the beam's rigid-body pair is at +-5e-8 rad/s against poles up to 3.5e5
+#: of the filter matrix). Any choice keeps the bound valid (a smaller Y lowers it).
+AXIS_RTOL = 1e-9
+
 
 @dataclass(frozen=True)
 class MultiplierBound:
@@ -97,10 +106,10 @@ class MultiplierBound:
     feedthrough : float
         The D_K of the infimum (free with ``h2_strictly_proper``, fixed otherwise).
     residual_control, residual_filter, invariance : float
-        Relative residuals of the control and filter Riccati equations and of the
-        noise-reachable subspace (``||A V - V V'A V|| / ||A||``).
-    reachable_states, states : int
-        Dimension of that subspace and of the augmented plant.
+        Relative residuals of the control and filter Riccati equations and of the invariant
+        subspace on which the filter error is set to zero (:func:`_kept_subspace`).
+    kept_states, states : int
+        States on which the filter equation is solved, and states of the augmented plant.
     """
 
     value: float
@@ -110,7 +119,7 @@ class MultiplierBound:
     residual_control: float
     residual_filter: float
     invariance: float
-    reachable_states: int
+    kept_states: int
     states: int
 
 
@@ -221,22 +230,38 @@ def _control_riccati(A, B2, C1, D12):
     return X, _newton(A, B2, Q, R, S, X), _riccati_residual(A, B2, Q, R, S, X), R
 
 
+def _kept_subspace(At: np.ndarray, Bt: np.ndarray):
+    """Orthonormal bases (K, D): D spans the modes that are not reachable from the noise and
+    not in the open right half plane (up to :data:`AXIS_RTOL` times the largest pole), an
+    invariant subspace of ``At'``; K its orthogonal complement. Returns also the invariance
+    residual ``||K' At' D|| / ||At||``."""
+    n = At.shape[0]
+    V = _reachable_basis(At, Bt)
+    Vp = sla.null_space(V.T) if V.shape[1] else np.eye(n)
+    if Vp.shape[1] == 0:
+        return np.eye(n), np.zeros((n, 0)), 0.0
+    tol = AXIS_RTOL * max(np.abs(np.linalg.eigvals(At)).max(), 1e-300)
+    T, U, sdim = sla.schur(Vp.T @ At.T @ Vp, output="real", sort=lambda re, im: re <= tol)
+    D = Vp @ U[:, :sdim]
+    K = sla.null_space(D.T) if sdim else np.eye(n)
+    inv = float(np.linalg.norm(K.T @ At.T @ D) / np.linalg.norm(At)) if sdim else 0.0
+    return K, D, inv
+
+
 def _filter_riccati(A, B1, C2, D21):
-    """Filter solution supported on the noise-reachable subspace (see the module)."""
+    """A filter Riccati solution Y <= the maximal one, exact on the modes the noise reaches
+    and on the unstable ones (see the module): the modes of :func:`_kept_subspace`'s D get
+    none."""
     Rf = D21 @ D21.T
     At = A - B1 @ D21.T @ np.linalg.solve(Rf, C2)
     Bt = B1 - B1 @ D21.T @ np.linalg.solve(Rf, D21)
-    V = _reachable_basis(At, Bt)
-    if V.shape[1] == 0:
-        z = np.zeros_like(A)
-        return z, z, 0.0, 0.0, 0
-    Ac, Bc, Cc = V.T @ At @ V, V.T @ Bt, C2 @ V
-    invariance = float(np.linalg.norm(At @ V - V @ Ac) / np.linalg.norm(At))
-    Q, S = Bc @ Bc.T, np.zeros((Ac.shape[0], C2.shape[0]))
-    Yc = _care(Ac.T, Cc.T, Q, Rf, S, "filter")
-    Y1 = _newton(Ac.T, Cc.T, Q, Rf, S, Yc)
-    res = _riccati_residual(Ac.T, Cc.T, Q, Rf, S, Yc)
-    return V @ Yc @ V.T, V @ Y1 @ V.T, res, invariance, V.shape[1]
+    K, D, invariance = _kept_subspace(At, Bt)
+    Ak, Bk, Ck = K.T @ At @ K, K.T @ Bt, C2 @ K
+    Q, S = Bk @ Bk.T, np.zeros((K.shape[1], C2.shape[0]))
+    Yk = _care(Ak.T, Ck.T, Q, Rf, S, "filter")
+    Y1 = _newton(Ak.T, Ck.T, Q, Rf, S, Yk)
+    res = _riccati_residual(Ak.T, Ck.T, Q, Rf, S, Yk)
+    return K @ Yk @ K.T, K @ Y1 @ K.T, res, invariance, K.shape[1]
 
 
 def _two_riccati_value(X, Y, A, B1, B2, C1, D12, C2, D21, R, d_fixed):
@@ -328,7 +353,7 @@ def multiplier_h2_bound(P, nmeas: int, ncon: int, nz2: int, weights: tuple[float
     acc = abs(J1 - J)
     return MultiplierBound(value=min(J, J1) - acc, raw_value=J, accuracy=acc, feedthrough=d,
                            residual_control=res_x, residual_filter=res_y, invariance=inv,
-                           reachable_states=nreach, states=A.shape[0])
+                           kept_states=nreach, states=A.shape[0])
 
 
 # ---------------------------------------------------------------------------------------
