@@ -186,6 +186,7 @@ NOTEBOOK_PARAMETERS: dict[str, dict[str, Check]] = {
                          "n_basis": _int(0, 200), "curve_basis": _int(0, 200), "pole_low": _OMEGA, "pole_high": _OMEGA,
                          "samples_per_decade": _int(2, 1000), "grid_exponent": _int(10, 22),
                          "dual_iterations": _int(0, 100_000), "scaled_alpha": _real(1e-3, 1e3),
+                         "certified_grid_exponent": _int(10, 18), "certified_iterations": _int(0, 10_000),
                          "convergence_sizes": _ints(0, 200),
                          "constrained_levels": _reals(1e-12, 1e12, allow_empty=True), "processes": _PROCESSES},
     "09_engineering": {"lyapunov_scale": _real(1e-3, 1e3), "weights": _weights,
