@@ -46,7 +46,9 @@ each design once). The engine knows nothing of the paper's plant.
 :mod:`.youla` is the other route to the mixed problem (imported on its own): Youla-Kucera
 designs around an observer-based central controller with separate Lyapunov matrices per
 channel (verified upper bounds of the true optimum that converge with the basis) and the
-frequency-domain Lagrange dual that bounds the optimum from below.
+frequency-domain Lagrange dual on a grid (an estimate of the optimum from below);
+:mod:`.multiplier` (imported on its own) turns that dual into a certified lower bound
+(a rational multiplier and two Riccati equations).
 """
 from __future__ import annotations
 

@@ -33,8 +33,10 @@ and ``alpha1 mu + alpha2 nu`` is minimised with no common Lyapunov matrix. Each 
 gives a controller of order ``n + N`` (J and the N basis states), reduced to a minimal
 realization and verified (:func:`paperlib.norms.verify`): its *achieved* index is an upper
 bound of the true optimum that falls as the basis grows. The single objectives are the
-weights (1, 0) and (0, 1). :func:`mixed_lower_bound` bounds the optimum from below over all
-stabilizing controllers (frequency-domain Lagrange dual, :class:`YoulaLowerBound`).
+weights (1, 0) and (0, 1). :func:`mixed_lower_bound` estimates the optimum from below over
+all stabilizing controllers (frequency-domain Lagrange dual on a grid, :class:`YoulaLowerBound`:
+the grid value converges from above, so it is not a bound by itself); the certified bound
+built from it is :func:`paperlib.synthesis.multiplier.certified_lower_bound`.
 
 Numerics: the closed loop is time scaled (``s = w0 s'``, w0 the geometric mean of its pole
 magnitudes) and each channel's outputs are scaled so that the central loop's norm is 1, the
