@@ -86,8 +86,8 @@ RESIDUAL_RTOL = 1e-7
 REACH_RTOL = 1e-9
 
 #: Unreachable modes with real part below this times the largest pole magnitude get no
-#: filter error (the beam's rigid-body pair is at +-5e-8 rad/s against poles up to 3.5e5
-#: of the filter matrix). Any choice keeps the bound valid (a smaller Y lowers it).
+#: filter error (the beam's rigid-body pair is at +-8e-9 rad/s in the filter matrix, whose
+#: largest pole is 600 rad/s). Any choice keeps the bound valid (a smaller Y lowers it).
 AXIS_RTOL = 1e-9
 
 
