@@ -117,8 +117,8 @@ def test_beam_certified_bound_below_youla_design():
                                design=d, central=cc, iterations=15)
     h2 = multiplier_h2_bound(gp.P, gp.nmeas, gp.ncon, gp.nz2, (0.0, 1.0), gp.h2_strictly_proper)
     assert w[1] * h2.value < lb.value <= d.index
-    # within 1 % of the gridded dual's Richardson estimate (measured: 0.35 % below it; the
-    # multiplier is fitted from this 6-function design, 6 % above the optimum)
+    # within 1 % of the gridded dual's Richardson estimate (measured: 0.12 % below it; the
+    # dual starts from this 6-function design, 6 % above the index of the 32-function one)
     est = mixed_lower_bound(gp.P, gp.nmeas, gp.ncon, gp.nz2, w, gp.h2_strictly_proper,
                             design=d, grid_exponent=15, central=cc).extrapolated
     assert 0.99 * est < lb.value < est
