@@ -9,15 +9,25 @@ This module fits them: for each discrete structural choice (a base :class:`Readi
 - ``m`` (payload, Table 1: "0 till 0.5kg")
 
 to minimise the worst relative deviation ``|ours - paper| / paper`` over the section-6
-quantities (:data:`paperlib.results.TABLE_QUANTITIES`), in two steps:
+quantities (:data:`paperlib.results.TABLE_QUANTITIES`), in four steps (:func:`calibrate`):
 
-1. a coarse grid over the two scales that move the numbers most (``W_u_gain``, ``sigma_n``:
-   the map of notebook 07), for every structure, evaluated on 2 processes
+1. a coarse grid (:data:`COARSE_GRID`: ``W_u_gain`` x ``sigma_n``, the printed-value suspect
+   and the unstated noise scale), for every structure, evaluated on 2 processes
    (:func:`paperlib.readings.search`);
-2. a coordinate (pattern) search from the best grid point over all four scales: each round
-   tries every scale once up and once down (a factor :data:`STEP_FACTOR` for the gains, a step
-   :data:`STEP_M` for m; both proposals of a scale in parallel), keeps the best improvement,
-   and halves the steps (square root of the factor) after a round without one.
+2. a coordinate (pattern) search from each structure's best grid point over all four scales
+   (:func:`refine`): each round tries every scale once up and once down (a factor
+   :data:`STEP_FACTOR` for the gains, a step :data:`STEP_M` for m; both proposals of a scale
+   in parallel), keeps the best improvement, and halves the steps (square root of the factor)
+   after a round without one;
+3. the influence of each scale (:attr:`Refinement.influence`): the largest change of the worst
+   deviation that one first-round step of that scale made, from the point the search stood
+   at; it ranks the scales (:meth:`Calibration.scale_ranking`);
+4. the worst-deviation map of the best structure (:class:`DeviationMap`): a 3 x 3 grid over
+   its two most influential scales, centred on the fit, spaced by the first steps of the
+   search (:func:`map_values`), the other scales at the fit's values.
+
+No reading is evaluated twice in one calibration (the evaluations are kept by
+:func:`calibrate` for its own run; a map point the grid or the search has made is reused).
 
 The alpha search of section 6 (eq. 40-41, ``P_2 = alpha P_inf``) gives the four ``scaled.*``
 quantities (:func:`alpha_search`, the sweep of :mod:`paperlib.sweeps` on a coarse grid of
@@ -30,8 +40,13 @@ The alpha deviation is that of a flat optimum: the paper's 0.7 counts as met (de
 when it lies in the band of grid alphas whose index bound is within :data:`FLAT_RTOL` of the
 best; otherwise the distance from the band, relative to 0.7.
 
-All designs use ``condition=False`` (:data:`FIT_OPTIONS`), as notebook 05's alpha sweep: the
-bounds are those of the optimisation stage; every design is still verified.
+All designs use :data:`FIT_OPTIONS`: ``condition=False``, as notebook 05's alpha sweep (the
+bounds are those of the optimisation stage; every design is still verified), and the mixed
+design's scaling probe at alpha = 1 as the alpha sweep takes it
+(:data:`paperlib.sweeps.SHARED_PROBE`; at alpha = 1 that is the design's own probe). So an
+evaluation's mixed design is the alpha search's point at alpha = 1 and notebook 05's at the
+default reading, and a run with a design store (:mod:`paperlib.synthesis.store`) computes it
+once.
 """
 from __future__ import annotations
 
@@ -47,12 +62,13 @@ from . import reference
 from .plant import Reading, generalized_plant
 from .readings import MIXED_WEIGHTS, QUANTITIES, label, search
 from .results import VERDICTS
-from .sweeps import alpha_sweep, best_point, successful
+from .sweeps import SHARED_PROBE, alpha_sweep, best_point, successful
 
 __all__ = ["SCALES", "BOUNDS", "FIT_OPTIONS", "ALPHA_FIT_GRID", "ALPHA_GRID", "STRUCTURES",
-           "WIDE_STRUCTURES", "MAP_GRID", "WIDE_MAP_GRID", "AlphaResult", "Evaluation",
-           "Calibration", "alpha_search", "evaluate", "refine", "calibrate", "with_scales",
-           "design_setup", "describe_scales", "paper_values", "number_verdict",
+           "WIDE_STRUCTURES", "COARSE_GRID", "WIDE_COARSE_GRID", "PRINTED_SCALES",
+           "AlphaResult", "Evaluation", "Step", "Refinement", "DeviationMap", "Calibration",
+           "alpha_search", "with_alpha", "evaluate", "rank_scales", "refine", "map_values", "deviation_map", "calibrate",
+           "with_scales", "design_setup", "describe_scales", "paper_values", "number_verdict",
            "paper_reduction_range", "reduction_verdict"]
 
 #: The scales fitted, in the order the coordinate search tries them.
@@ -66,8 +82,9 @@ LOG_SCALES = frozenset({"W_u_gain", "W_s_gain", "sigma_n"})
 STEP_FACTOR = 1.5
 #: First step of the coordinate search on m [kg] (then halved).
 STEP_M = 0.125
-#: Design options of every calibration design (the optimisation stage's bounds).
-FIT_OPTIONS: dict[str, Any] = {"condition": False}
+#: Design options of every calibration design (the optimisation stage's bounds; the mixed
+#: design's probe at alpha = 1 as in the alpha search, see the module docstring).
+FIT_OPTIONS: dict[str, Any] = {"condition": False, **SHARED_PROBE}
 #: alpha grid of the alpha search inside the objective (``fit_alpha=True``); includes 1.
 ALPHA_FIT_GRID: tuple[float, ...] = (0.5, 0.7, 1.0, 1.5)
 #: alpha grid of the alpha search at the fitted reading (steps of 0.1 around the optimum
@@ -88,12 +105,19 @@ WIDE_STRUCTURES: dict[str, Reading] = {
     "separate inputs, D_k = 0 with an H2 channel":
         Reading(channel_inputs="separate", controller_feedthrough="zero_with_h2"),
 }
-#: Coarse grid of the committed run (the two scales that move the numbers most).
-MAP_GRID: dict[str, tuple[float, ...]] = {"W_u_gain": (0.005, 0.01, 0.02),
-                                          "sigma_n": (0.3, 1.0)}
-#: Grid of the wide run.
-WIDE_MAP_GRID: dict[str, tuple[float, ...]] = {"W_u_gain": (0.002, 0.005, 0.01, 0.02, 0.05),
-                                               "sigma_n": (0.1, 0.3, 1.0, 3.0)}
+#: Coarse grid of the committed run: W_u (printed 0.001; its one-digit slip 0.01 is a grid
+#: point) and the unstated noise intensity sigma_n. Only the starting points of the search:
+#: the map is drawn over the scales the search finds most influential (:class:`DeviationMap`).
+COARSE_GRID: dict[str, tuple[float, ...]] = {"W_u_gain": (0.005, 0.01, 0.02),
+                                             "sigma_n": (0.3, 1.0)}
+#: Coarse grid of the wide run.
+WIDE_COARSE_GRID: dict[str, tuple[float, ...]] = {"W_u_gain": (0.002, 0.005, 0.01, 0.02, 0.05),
+                                                  "sigma_n": (0.1, 0.3, 1.0, 3.0)}
+#: The paper's own value of each scale where it prints one (sec. 6: W_u = 0.001, W_s gain
+#: 0.09; sec. 3: unit-variance noise, sigma_n = 1). The payload has none (Table 1: a range).
+#: (The ledger's defaults of :class:`Reading` are these printed values.)
+PRINTED_SCALES: dict[str, float] = {k: getattr(Reading(), k)
+                                    for k in ("W_u_gain", "W_s_gain", "sigma_n")}
 #: The section-6 quantities of the alpha search.
 SCALED: tuple[str, ...] = ("scaled.alpha", "scaled.gamma1", "scaled.gamma2", "scaled.index")
 PAPER_ALPHA = reference.get("scaled.alpha").value
@@ -217,6 +241,86 @@ class Evaluation:
 
 
 @dataclass(frozen=True)
+class Step:
+    """One batch of the coordinate search: the proposals along one scale from ``centre``.
+
+    Attributes
+    ----------
+    round : int
+        Round of :func:`refine` (0 = the first, at the largest steps).
+    scale : str
+        The scale moved (one of :data:`SCALES`).
+    centre : Evaluation
+        The search's best point when the batch was proposed.
+    proposals : list of Evaluation
+        The (up to two) neighbours of ``centre`` along ``scale``, evaluated or reused.
+    """
+
+    round: int
+    scale: str
+    centre: Evaluation
+    proposals: list[Evaluation]
+
+    @property
+    def change(self) -> float:
+        """Largest |worst(proposal) - worst(centre)|; inf if a proposal or the centre failed."""
+        if not self.proposals:
+            return 0.0
+        return max(abs(e.worst - self.centre.worst) if math.isfinite(e.worst)
+                   and math.isfinite(self.centre.worst) else math.inf for e in self.proposals)
+
+
+@dataclass(frozen=True)
+class Refinement:
+    """Result of :func:`refine`.
+
+    Attributes
+    ----------
+    best : Evaluation
+        Best evaluation found (the start if nothing improved it).
+    history : list of Evaluation
+        Every evaluation made by the search, in order (reused ones are not repeated here).
+    steps : list of Step
+        Every batch, in order.
+    """
+
+    best: Evaluation
+    history: list[Evaluation]
+    steps: list[Step]
+
+    @property
+    def influence(self) -> dict[str, float]:
+        """Scale -> :attr:`Step.change` of its first-round batch (the largest steps, from the
+        point the search stood at); scales whose proposals all left :data:`BOUNDS` are absent."""
+        return {st.scale: st.change for st in self.steps if st.round == 0 and st.proposals}
+
+
+@dataclass(frozen=True)
+class DeviationMap:
+    """Worst deviation over a grid of two scales (:func:`deviation_map`).
+
+    Attributes
+    ----------
+    structure : str
+        Name of the structure mapped.
+    scales : (str, str)
+        The two scales (x, y), most influential first.
+    values : dict
+        Scale -> its grid values (ascending).
+    centre : Reading
+        The reading the map is centred on (the other scales keep its values).
+    evaluations : list of Evaluation
+        One per grid point, ``itertools.product`` order over ``scales`` (y fastest).
+    """
+
+    structure: str
+    scales: tuple[str, str]
+    values: dict[str, tuple[float, ...]]
+    centre: Reading
+    evaluations: list[Evaluation]
+
+
+@dataclass(frozen=True)
 class Calibration:
     """Result of :func:`calibrate`.
 
@@ -225,16 +329,19 @@ class Calibration:
     structures : dict
         Structure name -> base Reading.
     grid : dict
-        Structure name -> the coarse-grid evaluations (order of
-        :func:`paperlib.readings.reading_grid` over the grid spec).
+        Structure name -> the coarse-grid evaluations (order of :func:`itertools.product`
+        over the grid spec).
     best : dict
         Structure name -> best evaluation found (refined where it was refined).
-    history : dict
-        Structure name -> the refinement's evaluations in the order they were made.
+    refinements : dict
+        Structure name -> its :class:`Refinement` (the refined structures only).
     best_structure : str
         Name of the structure with the smallest worst deviation.
     fit : Evaluation
         The best structure's best reading with its alpha search (all nine quantities).
+    map : DeviationMap or None
+        The best structure's map over its two most influential scales (None if fewer than
+        two scales have an influence).
     wall_time : float
         Wall time of the whole calibration [s].
     """
@@ -242,9 +349,10 @@ class Calibration:
     structures: dict[str, Reading]
     grid: dict[str, list[Evaluation]]
     best: dict[str, Evaluation]
-    history: dict[str, list[Evaluation]]
+    refinements: dict[str, Refinement]
     best_structure: str
     fit: Evaluation
+    map: DeviationMap | None
     wall_time: float
 
     @property
@@ -253,10 +361,28 @@ class Calibration:
         return sorted(self.best, key=lambda n: self.best[n].worst)
 
     @property
+    def history(self) -> dict[str, list[Evaluation]]:
+        """Structure name -> the refinement's evaluations in the order they were made."""
+        return {n: r.history for n, r in self.refinements.items()}
+
+    def influence(self, structure: str | None = None) -> dict[str, float]:
+        """:attr:`Refinement.influence` of ``structure`` (default: the best structure)."""
+        name = self.best_structure if structure is None else structure
+        return self.refinements[name].influence if name in self.refinements else {}
+
+    def scale_ranking(self, structure: str | None = None) -> list[str]:
+        """Scales of ``structure`` (default: the best), most influential first."""
+        return rank_scales(self.influence(structure))
+
+    @property
     def evaluations(self) -> list[Evaluation]:
-        """Every evaluation made (grids and refinements)."""
+        """Every evaluation made (grids, refinements and the map's new points), each once."""
         out = [e for es in self.grid.values() for e in es]
-        return out + [e for es in self.history.values() for e in es]
+        out += [e for r in self.refinements.values() for e in r.history]
+        seen = {(e.reading, e.alpha is not None) for e in out}
+        if self.map is not None:
+            out += [e for e in self.map.evaluations if (e.reading, e.alpha is not None) not in seen]
+        return out
 
 
 # ----------------------------------------------------------------------------- pieces
@@ -322,28 +448,50 @@ def alpha_search(reading: Reading, alphas: Sequence[float] = ALPHA_GRID,
         index_at_one=at_one[0] if at_one else None, band=(min(flat), max(flat)))
 
 
+def with_alpha(e: Evaluation, alphas: Sequence[float], processes: int = 2) -> Evaluation:
+    """``e`` with the alpha search on ``alphas`` added (its four ``scaled.*`` quantities;
+    None for them if the reading's fixed-weight designs or every alpha design failed).
+
+    Examples
+    --------
+    >>> e = evaluate([Reading(W_u_gain=0.01)])[0]                  # doctest: +SKIP
+    >>> with_alpha(e, (0.7, 1.0)).alpha.best_alpha                  # doctest: +SKIP
+    0.7
+    """
+    complete = all(v is not None for k, v in e.bound.items() if k in QUANTITIES)
+    alpha = alpha_search(e.reading, alphas, processes) if complete and not e.errors else None
+    bound, achieved = dict(e.bound), dict(e.achieved)
+    src = {} if alpha is None else alpha.bound()
+    src_a = {} if alpha is None else alpha.achieved()
+    for q in SCALED:
+        bound[q], achieved[q] = src.get(q), src_a.get(q)
+    return Evaluation(e.reading, bound, achieved, dict(e.errors), alpha)
+
+
 def evaluate(readings: Sequence[Reading], processes: int = 2,
              alphas: Sequence[float] | None = None) -> list[Evaluation]:
     """The five fixed-weight quantities of each reading (and an alpha search if ``alphas``).
 
     The designs of all readings run on ``processes`` processes
     (:func:`paperlib.readings.search` with :data:`FIT_OPTIONS`, which applies each reading's
-    D_k and channel convention); the alpha searches follow, each on ``processes``.
+    D_k and channel convention); the alpha searches follow (:func:`with_alpha`), each on
+    ``processes``.
     """
     rows = search(list(readings), processes=processes, options=FIT_OPTIONS)
-    out = []
-    for r, row in zip(readings, rows):
-        bound, achieved = dict(row["bound"]), dict(row["achieved"])
-        alpha = None
-        if alphas is not None and row["complete"]:
-            alpha = alpha_search(r, alphas, processes)
-        if alphas is not None:
-            src = {} if alpha is None else alpha.bound()
-            src_a = {} if alpha is None else alpha.achieved()
-            for q in SCALED:
-                bound[q], achieved[q] = src.get(q), src_a.get(q)
-        out.append(Evaluation(r, bound, achieved, dict(row["errors"]), alpha))
-    return out
+    out = [Evaluation(r, dict(row["bound"]), dict(row["achieved"]), dict(row["errors"]))
+           for r, row in zip(readings, rows)]
+    return out if alphas is None else [with_alpha(e, alphas, processes) for e in out]
+
+
+def rank_scales(influence: Mapping[str, float]) -> list[str]:
+    """Scale names by decreasing influence (ties: the order of :data:`SCALES`).
+
+    Examples
+    --------
+    >>> rank_scales({"m": 0.01, "W_s_gain": 0.3, "sigma_n": 0.3})
+    ['sigma_n', 'W_s_gain', 'm']
+    """
+    return sorted(influence, key=lambda k: (-influence[k], SCALES.index(k)))
 
 
 def _proposals(current: Reading, name: str, step: float) -> list[Reading]:
@@ -361,9 +509,23 @@ def _proposals(current: Reading, name: str, step: float) -> list[Reading]:
     return out
 
 
+def _evaluate_known(readings: Sequence[Reading], known: dict, processes: int,
+                    alphas: Sequence[float] | None) -> tuple[list[Evaluation], list[Evaluation]]:
+    """Evaluations of ``readings`` (in order), reusing those in ``known`` (the caller's record
+    of one calibration, keyed by reading and alpha grid) and adding the new ones to it.
+
+    Returns (all, new): the evaluations of ``readings`` and those made by this call.
+    """
+    key = None if alphas is None else tuple(alphas)
+    todo = list(dict.fromkeys(r for r in readings if (r, key) not in known))
+    new = evaluate(todo, processes=processes, alphas=alphas) if todo else []
+    known.update({(e.reading, key): e for e in new})
+    return [known[(r, key)] for r in readings], new
+
+
 def refine(start: Evaluation, scales: Sequence[str] = SCALES, rounds: int = 1,
-           processes: int = 2, alphas: Sequence[float] | None = None
-           ) -> tuple[Evaluation, list[Evaluation]]:
+           processes: int = 2, alphas: Sequence[float] | None = None,
+           known: dict | None = None) -> Refinement:
     """Coordinate search on the worst deviation from ``start`` (see the module docstring).
 
     Parameters
@@ -371,7 +533,7 @@ def refine(start: Evaluation, scales: Sequence[str] = SCALES, rounds: int = 1,
     start : Evaluation
         Starting point (its reading is the centre of the first round).
     scales : sequence of str
-        Scales to move (subset of :data:`SCALES`).
+        Scales to move (subset of :data:`SCALES`), in the order they are tried.
     rounds : int
         Number of rounds (>= 1); a round tries every scale once up and once down.
     processes : int
@@ -379,46 +541,101 @@ def refine(start: Evaluation, scales: Sequence[str] = SCALES, rounds: int = 1,
     alphas : sequence of float, optional
         With an alpha grid, every candidate carries an alpha search and the nine quantities
         enter the objective (``start`` must then carry one too).
+    known : dict, optional
+        Evaluations already made in this calibration (see :func:`calibrate`); a proposal
+        found there is reused, not designed again. Updated with the new ones.
 
     Returns
     -------
-    (best, history)
-        The best evaluation and every evaluation made, in order.
+    Refinement
+        The best evaluation, the new evaluations in order, and every batch.
 
     Raises
     ------
     ValueError
         Bad ``scales`` or ``rounds``.
+
+    Examples
+    --------
+    >>> res = refine(evaluate([Reading(W_u_gain=0.01)])[0], ("W_u_gain",))  # doctest: +SKIP
+    >>> sorted(res.influence)                                               # doctest: +SKIP
+    ['W_u_gain']
     """
     bad = sorted(set(scales) - set(SCALES))
     if bad or not scales:
         raise ValueError(f"scales = {tuple(scales)!r}: expected a non-empty subset of {SCALES}")
     if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 1:
         raise ValueError(f"rounds = {rounds!r} is out of range: allowed an integer >= 1")
-    best, history = start, []
-    steps = {k: (STEP_FACTOR if k in LOG_SCALES else STEP_M) for k in scales}
-    seen = {start.reading}
-    for _ in range(rounds):
+    known = {} if known is None else known
+    key = None if alphas is None else tuple(alphas)
+    known.setdefault((start.reading, key), start)
+    best, history, steps = start, [], []
+    step_size = {k: (STEP_FACTOR if k in LOG_SCALES else STEP_M) for k in scales}
+    for rnd in range(rounds):
         improved = False
         for name in scales:
-            cands = [r for r in _proposals(best.reading, name, steps[name]) if r not in seen]
-            if not cands:
-                continue
-            seen.update(cands)
-            evals = evaluate(cands, processes=processes, alphas=alphas)
-            history.extend(evals)
-            top = min(evals, key=lambda e: e.worst)
-            if top.worst < best.worst:
+            cands = _proposals(best.reading, name, step_size[name])
+            evals, new = _evaluate_known(cands, known, processes, alphas)
+            history.extend(new)
+            steps.append(Step(rnd, name, best, evals))
+            top = min(evals, key=lambda e: e.worst, default=None)
+            if top is not None and top.worst < best.worst:
                 best, improved = top, True
         if not improved:
-            steps = {k: (math.sqrt(s) if k in LOG_SCALES else s / 2) for k, s in steps.items()}
-    return best, history
+            step_size = {k: (math.sqrt(s) if k in LOG_SCALES else s / 2)
+                         for k, s in step_size.items()}
+    return Refinement(best, history, steps)
+
+
+def map_values(centre: Reading, scale: str) -> tuple[float, ...]:
+    """Grid values of one map axis: the centre's value and one first step of the search to
+    each side (a factor :data:`STEP_FACTOR`, m: :data:`STEP_M`), inside :data:`BOUNDS`,
+    ascending and distinct (with :func:`with_scales`'s rounding).
+
+    Raises
+    ------
+    ValueError
+        For a name that is not one of :data:`SCALES`.
+
+    Examples
+    --------
+    >>> map_values(Reading(W_u_gain=0.01), "W_u_gain")
+    (0.006667, 0.01, 0.015)
+    >>> map_values(Reading(m=0.5), "m")
+    (0.375, 0.5)
+    """
+    if scale not in SCALES:
+        raise ValueError(f"scale = {scale!r}: expected one of {SCALES}")
+    vals = {getattr(r, scale) for r in [centre] + _proposals(centre, scale, STEP_FACTOR
+                                                            if scale in LOG_SCALES else STEP_M)}
+    return tuple(sorted(vals))
+
+
+def deviation_map(structure: str, centre: Reading, scales: Sequence[str], known: dict,
+                  processes: int = 2) -> DeviationMap:
+    """The worst-deviation map over two scales around ``centre`` (:func:`map_values` per
+    axis), reusing the evaluations in ``known`` (five fixed-weight quantities).
+
+    Raises
+    ------
+    ValueError
+        Unless ``scales`` are two distinct names of :data:`SCALES`.
+    """
+    scales = tuple(scales)
+    if len(scales) != 2 or len(set(scales)) != 2 or not set(scales) <= set(SCALES):
+        raise ValueError(f"scales = {scales!r}: expected two distinct names of {SCALES}")
+    values = {k: map_values(centre, k) for k in scales}
+    points = [with_scales(centre, dict(zip(scales, combo)))
+              for combo in itertools.product(*(values[k] for k in scales))]
+    evals, _ = _evaluate_known(points, known, processes, None)
+    return DeviationMap(structure, scales, values, centre, evals)
 
 
 def calibrate(structures: Mapping[str, Reading] | None = None,
               grid: Mapping[str, Sequence[float]] | None = None,
-              refine_all: bool = False, rounds: int = 1, processes: int = 2,
-              fit_alpha: bool = False, alphas: Sequence[float] = ALPHA_GRID) -> Calibration:
+              refine_all: bool = True, rounds: int = 1, processes: int = 2,
+              fit_alpha: bool = False, alphas: Sequence[float] = ALPHA_GRID,
+              draw_map: bool = True) -> Calibration:
     """Fit the scales for every structure and return the best fit with its alpha search.
 
     Parameters
@@ -427,11 +644,11 @@ def calibrate(structures: Mapping[str, Reading] | None = None,
         Discrete structural choices (default :data:`STRUCTURES`); their scale fields are
         overwritten by the grid and the search.
     grid : mapping scale -> values, optional
-        Coarse grid (default :data:`MAP_GRID`), a Cartesian product over its scales (the
+        Coarse grid (default :data:`COARSE_GRID`), a Cartesian product over its scales (the
         other scales keep the structure's value).
     refine_all : bool
         Refine the best grid point of every structure (True) or of the best structure only
-        (False, the committed run: the refinement's cost is per structure).
+        (False: the refinement's cost is per structure).
     rounds : int
         Rounds of :func:`refine`.
     processes : int
@@ -440,6 +657,9 @@ def calibrate(structures: Mapping[str, Reading] | None = None,
         Put the alpha search (:data:`ALPHA_FIT_GRID`) into the refinement's objective.
     alphas : sequence of float
         Grid of the final alpha search at the fitted reading.
+    draw_map : bool
+        Evaluate the best structure's :class:`DeviationMap` over its two most influential
+        scales (:meth:`Calibration.scale_ranking`), centred on the fit.
 
     Returns
     -------
@@ -455,10 +675,12 @@ def calibrate(structures: Mapping[str, Reading] | None = None,
     >>> cal = calibrate(grid={"W_u_gain": (0.01,), "sigma_n": (1.0,)})   # doctest: +SKIP
     >>> sorted(cal.fit.bound) == sorted(QUANTITIES + SCALED)              # doctest: +SKIP
     True
+    >>> cal.map.scales == tuple(cal.scale_ranking()[:2])                  # doctest: +SKIP
+    True
     """
     t0 = time.perf_counter()
     structures = dict(STRUCTURES if structures is None else structures)
-    grid = dict(MAP_GRID if grid is None else grid)
+    grid = dict(COARSE_GRID if grid is None else grid)
     bad = sorted(set(grid) - set(SCALES))
     if bad or not grid or any(not list(v) for v in grid.values()):
         raise ValueError(f"grid = {grid!r}: expected non-empty value lists of scales in {SCALES}")
@@ -470,27 +692,36 @@ def calibrate(structures: Mapping[str, Reading] | None = None,
     points = {name: [with_scales(base, dict(zip(keys, combo)))
                      for combo in itertools.product(*(grid[k] for k in keys))]
               for name, base in structures.items()}
-    flat = [r for rs in points.values() for r in rs]
-    evals = evaluate(flat, processes=processes)
+    known: dict = {}   # this calibration's evaluations: no reading is designed twice
+    flat, _ = _evaluate_known([r for rs in points.values() for r in rs], known, processes, None)
     grid_evals, k = {}, 0
     for name, rs in points.items():
-        grid_evals[name] = evals[k:k + len(rs)]
+        grid_evals[name] = flat[k:k + len(rs)]
         k += len(rs)
     best = {name: min(es, key=lambda e: e.worst) for name, es in grid_evals.items()}
     order = sorted(best, key=lambda n: best[n].worst)
     todo = order if refine_all else order[:1]
     fit_grid = ALPHA_FIT_GRID if fit_alpha else None
-    history: dict[str, list[Evaluation]] = {}
+    refinements: dict[str, Refinement] = {}
     for name in todo:
         start = best[name]
         if fit_grid is not None:
-            start = evaluate([start.reading], processes=processes, alphas=fit_grid)[0]
-        best[name], history[name] = refine(start, SCALES, rounds, processes, fit_grid)
-        history[name] = ([start] if fit_grid is not None else []) + history[name]
+            start = _evaluate_known([start.reading], known, processes, fit_grid)[0][0]
+        res = refine(start, SCALES, rounds, processes, fit_grid, known)
+        # the start's alpha search is part of the refinement's cost (the wide run)
+        hist = ([start] if fit_grid is not None else []) + res.history
+        refinements[name] = Refinement(res.best, hist, res.steps)
+        best[name] = res.best
     winner = min(todo, key=lambda n: best[n].worst)
-    fit = evaluate([best[winner].reading], processes=processes, alphas=alphas)[0]
-    return Calibration(structures=structures, grid=grid_evals, best=best, history=history,
-                       best_structure=winner, fit=fit, wall_time=time.perf_counter() - t0)
+    fixed = known[(best[winner].reading, None)] if (best[winner].reading, None) in known \
+        else _evaluate_known([best[winner].reading], known, processes, None)[0][0]
+    fit = with_alpha(fixed, alphas, processes)
+    ranking = rank_scales(refinements[winner].influence)
+    dmap = (deviation_map(winner, fit.reading, ranking[:2], known, processes)
+            if draw_map and len(ranking) >= 2 else None)
+    return Calibration(structures=structures, grid=grid_evals, best=best,
+                       refinements=refinements, best_structure=winner, fit=fit, map=dmap,
+                       wall_time=time.perf_counter() - t0)
 
 
 def describe_scales(reading: Reading) -> str:

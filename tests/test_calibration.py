@@ -52,18 +52,93 @@ def test_refine_finds_the_known_minimum(monkeypatch):
 
     monkeypatch.setattr(cb, "evaluate", fake)
     start = _fake_evaluation(cb.with_scales(Reading(), {"W_u_gain": 0.01, "sigma_n": 1.0}))
-    best, history = cb.refine(start, rounds=6)
+    res = cb.refine(start, rounds=6)
+    best, history = res.best, res.history
     assert best.worst < start.worst
     assert best.reading.W_u_gain == pytest.approx(0.02, rel=0.25)
     assert best.reading.sigma_n == pytest.approx(0.5, rel=0.25)
     assert all(n <= 2 for n in calls)            # one batch per scale: its two proposals
     assert len(history) == sum(calls)
+    # no reading designed twice, although later rounds come back to earlier points
+    assert len({e.reading for e in history}) == len(history)
+    assert len(res.steps) == 6 * len(cb.SCALES)
+
+
+def _linear_evaluation(r: Reading) -> cb.Evaluation:
+    """Worst deviation 0.1 + 1.0 |ln(W_s / 0.09)| + 0.5 |ln(sigma_n)| + 0.2 |m - 0.25|
+    (W_u does not enter): the influence of a first step is known in closed form."""
+    f = (0.1 + abs(math.log(r.W_s_gain / 0.09)) + 0.5 * abs(math.log(r.sigma_n))
+         + 0.2 * abs(r.m - 0.25))
+    bound = {n: reference.get(n).value * (1 + f) for n in cb.QUANTITIES}
+    return cb.Evaluation(r, bound, dict(bound))
+
+
+def test_influence_is_the_first_step_change_and_ranks_the_scales(monkeypatch):
+    monkeypatch.setattr(cb, "evaluate", lambda readings, processes=2, alphas=None:
+                        [_linear_evaluation(r) for r in readings])
+    start = _linear_evaluation(Reading(W_u_gain=0.01))   # at the minimum of every term
+    res = cb.refine(start, rounds=1)
+    infl = res.influence
+    assert res.best is start                             # nothing improves on the minimum
+    # one step: W_s and sigma_n by a factor 1.5 (rounded to 4 digits), m by 0.125 kg
+    assert infl["W_s_gain"] == pytest.approx(abs(math.log(0.135 / 0.09)), rel=1e-3)
+    assert infl["sigma_n"] == pytest.approx(0.5 * math.log(1.5), rel=1e-3)
+    assert infl["m"] == pytest.approx(0.2 * 0.125, rel=1e-9)
+    assert infl["W_u_gain"] == 0.0
+    assert cb.rank_scales(infl) == ["W_s_gain", "sigma_n", "m", "W_u_gain"]
+
+
+def test_map_values():
+    assert cb.map_values(Reading(W_s_gain=0.09), "W_s_gain") == (0.06, 0.09, 0.135)
+    assert cb.map_values(Reading(m=0.25), "m") == (0.125, 0.25, 0.375)
+    assert cb.map_values(Reading(m=0.0), "m") == (0.0, 0.125)         # Table 1's range
+    assert cb.map_values(Reading(W_u_gain=1e-4), "W_u_gain") == (1e-4, 1.5e-4)
+    with pytest.raises(ValueError, match="scale"):
+        cb.map_values(Reading(), "W_T_gain")
+
+
+def test_calibrate_maps_the_two_most_influential_scales(monkeypatch):
+    """The map's axes are the ranking's first two (here W_s and sigma_n, not the coarse
+    grid's W_u x sigma_n), centred on the fit, its points reused where already designed."""
+    made = []
+
+    def fake(readings, processes=2, alphas=None):
+        made.extend(readings)
+        out = [_linear_evaluation(r) for r in readings]
+        return out if alphas is None else [cb.with_alpha(e, alphas) for e in out]
+
+    monkeypatch.setattr(cb, "evaluate", fake)
+    monkeypatch.setattr(cb, "with_alpha", lambda e, alphas, processes=2: e)
+    cal = cb.calibrate(grid={"W_u_gain": (0.005, 0.01), "sigma_n": (0.5, 1.0)}, rounds=1)
+    assert set(cal.refinements) == set(cb.STRUCTURES)       # every structure refined
+    assert cal.scale_ranking()[:2] == ["W_s_gain", "sigma_n"]
+    m = cal.map
+    assert m.scales == ("W_s_gain", "sigma_n") and m.structure == cal.best_structure
+    assert m.centre == cal.fit.reading
+    assert m.values["W_s_gain"] == cb.map_values(cal.fit.reading, "W_s_gain")
+    assert len(m.evaluations) == 9
+    assert [e.reading for e in m.evaluations] == [
+        cb.with_scales(cal.fit.reading, {"W_s_gain": a, "sigma_n": b})
+        for a in m.values["W_s_gain"] for b in m.values["sigma_n"]]
+    assert len(made) == len(set(made)) == len(cal.evaluations)   # nothing designed twice
+    centre = m.evaluations[4]
+    assert centre.reading == cal.fit.reading and centre.worst == min(e.worst for e in m.evaluations)
+
+
+def test_calibrate_refines_only_the_best_structure_if_asked(monkeypatch):
+    monkeypatch.setattr(cb, "evaluate", lambda readings, processes=2, alphas=None:
+                        [_fake_evaluation(r) for r in readings])
+    monkeypatch.setattr(cb, "with_alpha", lambda e, alphas, processes=2: e)
+    cal = cb.calibrate(grid={"W_u_gain": (0.01, 0.02), "sigma_n": (0.5, 1.0)},
+                       refine_all=False)
+    assert list(cal.refinements) == [cal.best_structure]
 
 
 def test_calibrate_grid_and_winner(monkeypatch):
     monkeypatch.setattr(cb, "evaluate",
                         lambda readings, processes=2, alphas=None:
                         [_fake_evaluation(r) for r in readings])
+    monkeypatch.setattr(cb, "with_alpha", lambda e, alphas, processes=2: e)
     cal = cb.calibrate(grid={"W_u_gain": (0.01, 0.02), "sigma_n": (0.5, 1.0)}, rounds=1)
     assert set(cal.grid) == set(cb.STRUCTURES)
     assert all(len(v) == 4 for v in cal.grid.values())
