@@ -2,8 +2,9 @@
 
 Run: ``OPENBLAS_NUM_THREADS=1 .venv/bin/python tests/benchmark_calibration.py [wide]``.
 Without an argument: the committed settings of notebook 07 (2 structures, the 3 x 2 grid,
-one refinement round of the best structure, the fit's alpha search); ``wide``: the settings of
-``calibration_wide=True``. Prints the machine's load average before and after (the machine
+one refinement round of the best structure, the map over its two most influential scales, the
+fit's alpha search); ``refine_all``: the same with every structure refined; ``wide``: the
+settings of ``calibration_wide=True``. Prints the machine's load average before and after (the machine
 is shared: the time is only meaningful together with it), the wall time, the number of
 evaluations and the fit.
 """
@@ -17,9 +18,10 @@ warnings.simplefilter("ignore")
 from paperlib import calibration as cb  # noqa: E402
 
 wide = sys.argv[1:] == ["wide"]
-settings = (dict(structures=cb.WIDE_STRUCTURES, grid=cb.WIDE_MAP_GRID, refine_all=True,
+refine_all = sys.argv[1:] == ["refine_all"]   # the committed settings, every structure refined
+settings = (dict(structures=cb.WIDE_STRUCTURES, grid=cb.WIDE_COARSE_GRID, refine_all=True,
                  rounds=2, fit_alpha=True) if wide else
-            dict(structures=cb.STRUCTURES, grid=cb.MAP_GRID, refine_all=False, rounds=1,
+            dict(structures=cb.STRUCTURES, grid=cb.COARSE_GRID, refine_all=refine_all, rounds=1,
                  fit_alpha=False))
 print("load average before:", os.getloadavg())
 t0 = time.perf_counter()
@@ -37,3 +39,4 @@ for n, b in fit.bound.items():
     print(f"  {n}: bound {b:.4g}, achieved {fit.achieved[n]:.4g}, deviation "
           f"{fit.deviations[n]:+.3f}")
 print(f"  worst {fit.worst:.3f}; alpha band {fit.alpha.band}; reduction {fit.alpha.reduction:.4f}")
+print("scale ranking:", cal.scale_ranking(), "map:", None if cal.map is None else cal.map.scales)

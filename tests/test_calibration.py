@@ -168,6 +168,26 @@ def test_evaluation_matches_the_reading_search():
     assert d == pytest.approx(row["bound"]["mixed.gamma2"] / 0.327 - 1)
 
 
+def test_mixed_design_is_the_alpha_search_point_at_one(tmp_path, monkeypatch):
+    """FIT_OPTIONS take the mixed design's probe at alpha = 1 as the alpha sweep does, so the
+    evaluation's mixed design and the alpha search's point at alpha = 1 are one design: with a
+    design store the alpha search reads it (no new design) and its index bound is the
+    evaluation's."""
+    from paperlib.paths import STORE_ENV
+    from paperlib.synthesis import DesignStore
+
+    monkeypatch.setenv(STORE_ENV, str(tmp_path))
+    r = Reading(W_u_gain=0.01)
+    e = cb.evaluate([r], processes=1)[0]
+    store = DesignStore(tmp_path)
+    n = store.count()
+    assert n == 3                                      # H-inf alone, H2 alone, mixed
+    a = cb.alpha_search(r, (1.0,), processes=1)
+    assert store.count() == n                          # read, not designed again
+    assert a.index_at_one == pytest.approx(e.bound["mixed.index"], rel=1e-12)
+    assert a.gamma2_bound == e.bound["mixed.gamma2"]
+
+
 # ----------------------------------------------------------------------------- the record
 def _calibrated(path, value=0.25, verdict="not reproduced"):
     names = results.TABLE_QUANTITIES
