@@ -595,7 +595,7 @@ def map_values(centre: Reading, scale: str) -> tuple[float, ...]:
     Raises
     ------
     ValueError
-        For a name that is not one of :data:`SCALES`.
+        If ``scale`` is not a fitted scale (:data:`SCALES`).
 
     Examples
     --------
