@@ -191,7 +191,9 @@ def test_undamped_plant_error_names_the_poles():
         hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon)
     msg = str(info.value)
     assert "optimisation stage" in msg and "undamped poles" in msg and "36.41j" in msg
-    assert info.value.status == "solver_error"
+    # which failure Clarabel reports differs between machines: "solver_error" where this was
+    # written, "optimal_inaccurate" (refused by the engine's status check) on another
+    assert info.value.status in ("solver_error", "optimal_inaccurate"), info.value.status
 
 
 def test_uncapped_lmis_are_never_called_infeasible():
