@@ -276,7 +276,8 @@ class Settling:
     certified_after : float
         From this time on ``|steady - setpoint| + envelope(t) <= band |setpoint|`` (see
         :meth:`ModalStep.envelope`): no later exit is possible, so ``time`` does not depend
-        on the horizon [s].
+        on the horizon [s]. ``time <= certified_after + step`` (the last sample outside is
+        at or before ``certified_after``).
     step : float
         Grid step [s]: ``time`` is resolved to it.
     """
