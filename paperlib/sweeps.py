@@ -38,7 +38,7 @@ from .synthesis import SynthesisError, Synthesizer, h2hinfsyn_lmi, mixed_index
 from .synthesis.store import pack_statespace, unpack_statespace
 
 __all__ = ["SweepPoint", "YoulaPoint", "pareto_sweep", "alpha_sweep", "refine_alpha",
-           "youla_sweep", "successful",
+           "youla_sweep", "start_youla_sweep", "PendingSweep", "successful",
            "failed", "best_point", "START_METHOD"]
 
 #: Default multiprocessing start method. "fork" (Linux) starts workers without re-importing;
@@ -473,6 +473,78 @@ def _init_youla_worker(packed: tuple, nmeas: int, ncon: int, nz2: int, poles: tu
         _WORKER["init_error"] = exc
 
 
+class PendingSweep:
+    """A Youla sweep started by :func:`start_youla_sweep`; :meth:`result` waits for it.
+
+    The points are computed by the sweep's worker pool while the caller goes on (e.g.
+    designs of its own in the main process); :meth:`result` returns them in input order
+    and closes the pool. With one process (or one point) the sweep is computed when it is
+    started and :meth:`result` only returns it.
+
+    Examples
+    --------
+    >>> pending = start_youla_sweep(gp.P, 1, 1, 2, [0.2, 0.6], poles=(1e-3, 1.0, 1e3))  # doctest: +SKIP
+    >>> points = pending.result()                                              # doctest: +SKIP
+    """
+
+    def __init__(self, pool: Any = None, async_result: Any = None,
+                 points: list[YoulaPoint] | None = None) -> None:
+        self._pool, self._async, self._points = pool, async_result, points
+
+    def result(self) -> list[YoulaPoint]:
+        """The sweep's points in input order (waits for the workers, then closes the pool).
+
+        Raises
+        ------
+        Exception
+            Whatever a worker raised outside a design (a failed design is a point with its
+            error, not an exception).
+        """
+        if self._points is None:
+            try:
+                self._points = list(self._async.get())
+            finally:
+                self._pool.terminate()
+                self._pool.join()
+                self._pool = self._async = None
+        return self._points
+
+
+def start_youla_sweep(P: Any, nmeas: int, ncon: int, nz2: int, alpha1_values: Iterable[float],
+                      poles: Sequence[float], processes: int = 2,
+                      start_method: str | None = None, **design_kwargs: Any) -> PendingSweep:
+    """Start :func:`youla_sweep` on the worker pool and return at once.
+
+    The caller's own work then runs beside the workers (notebook 08 designs its three
+    alpha1 = 0.6 controllers while the curve is computed). Same arguments, checks and
+    points as :func:`youla_sweep`, which is ``start_youla_sweep(...).result()``.
+
+    Returns
+    -------
+    PendingSweep
+        Call ``.result()`` for the list of :class:`YoulaPoint`.
+
+    Raises
+    ------
+    ValueError
+        An alpha1 outside [0, 1], or a bad ``processes`` (before any work).
+
+    Examples
+    --------
+    >>> pending = start_youla_sweep(gp.P, 1, 1, 2, [0.2, 0.6], poles=(1e-3, 1.0, 1e3))  # doctest: +SKIP
+    >>> points = pending.result()                                              # doctest: +SKIP
+    """
+    tasks = [_weights(a)[0] for a in alpha1_values]
+    poles = tuple(float(p) for p in poles)
+    _check_processes(processes)
+    if processes == 1 or len(tasks) <= 1:
+        return PendingSweep(points=[_youla_point(P, nmeas, ncon, nz2, poles, a, design_kwargs)
+                                    for a in tasks])
+    pool = _pool(processes, len(tasks), _init_youla_worker,
+                 (_pack(P), nmeas, ncon, nz2, poles, design_kwargs), start_method)
+    return PendingSweep(pool, pool.map_async(_youla_worker, tasks, chunksize=1))
+
+
 def youla_sweep(P: Any, nmeas: int, ncon: int, nz2: int, alpha1_values: Iterable[float],
                 poles: Sequence[float], processes: int = 2, start_method: str | None = None,
                 **design_kwargs: Any) -> list[YoulaPoint]:
@@ -507,12 +579,5 @@ def youla_sweep(P: Any, nmeas: int, ncon: int, nz2: int, alpha1_values: Iterable
     --------
     >>> pts = youla_sweep(gp.P, 1, 1, 2, [0.2, 0.6], poles=(1e-3, 1.0, 1e3))  # doctest: +SKIP
     """
-    tasks = [_weights(a)[0] for a in alpha1_values]
-    poles = tuple(float(p) for p in poles)
-    _check_processes(processes)
-    if processes == 1 or len(tasks) <= 1:
-        return [_youla_point(P, nmeas, ncon, nz2, poles, a, design_kwargs) for a in tasks]
-    pool = _pool(processes, len(tasks), _init_youla_worker,
-                 (_pack(P), nmeas, ncon, nz2, poles, design_kwargs), start_method)
-    with pool:
-        return list(pool.imap(_youla_worker, tasks, chunksize=1))
+    return start_youla_sweep(P, nmeas, ncon, nz2, alpha1_values, poles, processes,
+                             start_method, **design_kwargs).result()

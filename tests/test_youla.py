@@ -180,3 +180,32 @@ def test_youla_sweep_on_two_workers_equals_the_serial_sweep():
     assert [(p.gamma1, p.gamma2, p.index) for p in par] == \
         [(p.gamma1, p.gamma2, p.index) for p in ser]
     assert all(p.index is not None for p in par)
+
+
+def test_started_youla_sweep_beside_main_process_work_equals_the_serial_sweep():
+    """start_youla_sweep runs on the pool while the caller designs (notebook 08's layout):
+    the same points as the serial sweep, in input order, and the same design in the caller."""
+    from paperlib.sweeps import start_youla_sweep, youla_sweep
+    poles = tuple(log_spaced_poles(4, 0.1, 100.0))
+    kw = dict(hinf_method="sampled")
+    pending = start_youla_sweep(SGC_MIXED, 1, 1, 3, [0.7, 0.3], poles, processes=2, **kw)
+    beside = youla_h2hinf(SGC_MIXED, 1, 1, 3, orthonormal_basis(poles), weights=(0.5, 0.5),
+                          **kw)
+    par = pending.result()
+    assert pending.result() is par            # a second call returns the same points
+    ser = youla_sweep(SGC_MIXED, 1, 1, 3, [0.7, 0.3], poles, processes=1, **kw)
+    alone = youla_h2hinf(SGC_MIXED, 1, 1, 3, orthonormal_basis(poles), weights=(0.5, 0.5),
+                         **kw)
+    assert [p.alpha1 for p in par] == [0.7, 0.3]
+    assert [(p.gamma1, p.gamma2, p.index) for p in par] == \
+        [(p.gamma1, p.gamma2, p.index) for p in ser]
+    assert (beside.gamma1, beside.gamma2) == (alone.gamma1, alone.gamma2)
+
+
+@pytest.mark.parametrize("kwargs, name", [(dict(alpha1_values=[0.5, 1.5]), "alpha1"),
+                                          (dict(processes=0), "processes")])
+def test_started_youla_sweep_rejects_bad_input_before_any_work(kwargs, name):
+    from paperlib.sweeps import start_youla_sweep
+    args = dict(alpha1_values=[0.5], processes=2) | kwargs
+    with pytest.raises(ValueError, match=name):
+        start_youla_sweep(SGC_MIXED, 1, 1, 3, poles=(1.0,), **args)
