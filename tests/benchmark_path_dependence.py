@@ -1,0 +1,116 @@
+"""Does the scaled-Lyapunov optimum (eq. 40-41) depend on the path? (not a test).
+
+Run from the repository root::
+
+    OPENBLAS_NUM_THREADS=1 .venv/bin/python tests/benchmark_path_dependence.py
+
+For the beam's mixed problem (weights (0.6, 0.4), ``condition=False``) at Lyapunov scales
+0.3, 0.7 and 1, the engine is run twice: with the scaling probe at the design's own scale
+(``probe_lyapunov_scale=None``, the default) and at scale 1 (the alpha search's shared
+probe). The two runs solve the same LMI problem: the probe only picks a z factor and a state
+transformation, under which the margin-free LMIs of eq. 31-41 are exactly invariant. Each
+line prints the engine's primal bound, its margin-free dual ("certificate") and the gap.
+
+Independently of the engine, each returned controller is then analysed: with the closed loop
+fixed (balanced by its regularized Gramians), the smallest ``0.6 mu + 0.4 nu`` for which a
+matrix ``P`` satisfies the bounded-real LMI at level ``mu`` and the H2 LMIs with ``P2 = P /
+scale`` (the engine's convention, see ``paperlib.synthesis.lmis``) is solved by Clarabel,
+and the returned ``P`` is checked by eigenvalues in numpy (the largest violation is printed).
+When that ``P`` is feasible (violation <= 0), the value is an upper bound of the synthesis
+optimum: a "certificate" of the synthesis problem above it cannot be a valid lower bound.
+On these non-minimal loops (Hankel singular values down to ~1e-13 of the largest) Clarabel
+reports the analysis "optimal_inaccurate", so that column is indicative only.
+
+Measured (2026-12-17, 2 cores, default OpenBLAS): at scale 0.3 the two runs return bounds
+0.030778 and 0.030268 (1.7 % apart), each with a primal-dual gap near 1e-6, so at least one
+of the two duals is not a valid lower bound of the common LMI problem; at 0.7 they are 0.1 %
+apart and at 1 identical (the probe is then the problem itself).
+"""
+from __future__ import annotations
+
+import os
+import sys
+import warnings
+
+import cvxpy as cp
+import numpy as np
+import scipy.linalg as sla
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from paperlib.plant import Reading, generalized_plant  # noqa: E402
+from paperlib.synthesis import Synthesizer, h2hinfsyn_lmi  # noqa: E402
+
+WEIGHTS = (0.6, 0.4)
+SCALES = (0.3, 0.7, 1.0)
+GRAMIAN_FLOOR = 1e-9   # relative regularization of the closed loop's Gramians (non-minimal)
+
+
+def balanced(A: np.ndarray, B: np.ndarray, C: np.ndarray):
+    """(A, B, C) in the coordinates balancing the regularized Gramians."""
+    n = A.shape[0]
+    Wc = sla.solve_continuous_lyapunov(A, -B @ B.T)
+    Wo = sla.solve_continuous_lyapunov(A.T, -C.T @ C)
+    Wc = (Wc + Wc.T) / 2 + GRAMIAN_FLOOR * np.trace(Wc) / n * np.eye(n)
+    Wo = (Wo + Wo.T) / 2 + GRAMIAN_FLOOR * np.trace(Wo) / n * np.eye(n)
+    L = np.linalg.cholesky(Wc)
+    U, s, _ = np.linalg.svd(L.T @ Wo @ L)
+    T = L @ U @ np.diag(s ** -0.25)
+    Ti = np.linalg.inv(T)
+    return Ti @ A @ T, Ti @ B, C @ T
+
+
+def analysis(cl, nz_inf: int, nz2: int, scale: float) -> tuple[float, float, str]:
+    """Smallest certified index of the fixed closed loop: (value, worst violation, status)."""
+    A, B, C = balanced(*(np.asarray(m, dtype=float) for m in (cl.A, cl.B, cl.C)))
+    D = np.asarray(cl.D, dtype=float)
+    n, nw = B.shape
+    Ci, Di, C2 = C[:nz_inf], D[:nz_inf], C[nz_inf:nz_inf + nz2]
+    P = cp.Variable((n, n), symmetric=True)
+    mu = cp.Variable()
+    Q = cp.Variable((nz2, nz2), symmetric=True)
+
+    def blocks(Pv, muv, Qv, lib):
+        He = A.T @ Pv + Pv @ A
+        m1 = lib([[He, Pv @ B, Ci.T], [B.T @ Pv, -np.eye(nw), Di.T], [Ci, Di, -muv * np.eye(nz_inf)]])
+        m2 = lib([[He, Pv @ B], [B.T @ Pv, -scale * np.eye(nw)]])
+        m3 = lib([[Pv, C2.T], [C2, Qv]])
+        return m1, m2, m3
+
+    m1, m2, m3 = blocks(P, mu, Q, cp.bmat)
+    e = 1e-9
+    cons = [(m1 + m1.T) / 2 << -e * np.eye(m1.shape[0]), (m2 + m2.T) / 2 << -e * np.eye(m2.shape[0]),
+            (m3 + m3.T) / 2 >> e * np.eye(m3.shape[0])]
+    prob = cp.Problem(cp.Minimize(WEIGHTS[0] * mu + WEIGHTS[1] * scale * cp.trace(Q)), cons)
+    prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10,
+               max_iter=500)
+    Pv, Qv = (P.value + P.value.T) / 2, (Q.value + Q.value.T) / 2
+    k1, k2, k3 = blocks(Pv, float(mu.value), Qv, np.block)
+    worst = max(np.linalg.eigvalsh((k1 + k1.T) / 2).max(), np.linalg.eigvalsh((k2 + k2.T) / 2).max(),
+                -np.linalg.eigvalsh((k3 + k3.T) / 2).min())
+    value = WEIGHTS[0] * float(mu.value) + WEIGHTS[1] * scale * float(np.trace(Qv))
+    return value, float(worst), prob.status
+
+
+def main() -> None:
+    warnings.simplefilter("ignore")
+    gp = generalized_plant(Reading())
+    nz_inf = gp.P.noutputs - gp.nmeas - gp.nz2
+    print(f"beam, weights {WEIGHTS}, condition=False; index = 0.6 gamma1^2 + 0.4 gamma2^2")
+    print(f"{'scale':>5s} {'probe':>6s} {'primal bound':>13s} {'dual':>13s} {'gap':>9s} "
+          f"{'z scale':>8s} {'analysis of K':>13s} {'violation':>9s}  status")
+    for scale in SCALES:
+        for probe in (None, 1.0):
+            d = h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, gp.nz2, weights=WEIGHTS,
+                              lyapunov_scale=scale, probe_lyapunov_scale=probe,
+                              h2_strictly_proper=gp.h2_strictly_proper, condition=False,
+                              synthesizer=Synthesizer(store=None))
+            c = d.info.certificate
+            value, worst, status = analysis(d.closed_loop, nz_inf, gp.nz2, scale)
+            print(f"{scale:5g} {'own' if probe is None else 'at 1':>6s} {c.primal:13.8f} "
+                  f"{c.dual:13.8f} {c.gap:9.1e} {d.info.scaling.z_scale:8.4g} {value:13.8f} "
+                  f"{worst:9.1e}  {status}")
+
+
+if __name__ == "__main__":
+    main()
