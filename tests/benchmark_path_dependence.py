@@ -25,6 +25,14 @@ Measured (2026-12-17, 2 cores, default OpenBLAS): at scale 0.3 the two runs retu
 0.030778 and 0.030268 (1.7 % apart), each with a primal-dual gap near 1e-6, so at least one
 of the two duals is not a valid lower bound of the common LMI problem; at 0.7 they are 0.1 %
 apart and at 1 identical (the probe is then the problem itself).
+
+The last columns explain how: for the solver's own data (``min c'x``, ``b - A x`` in the
+cone), the dual point z leaves the residual ``r = A'z + c`` (Clarabel's dual residual is
+relative to the iterate's size), and ``-b'z`` bounds ``c'x`` only up to ``r'x``. At the
+returned point ``r'x`` is tiny (|r'x| / objective <= 4e-6), but the point itself is large
+(max |x| 4e4 .. 1.3e6, trace(X) up to 3e5 in the scaled coordinates): the infimum is
+approached with growing Lyapunov variables, and along that direction ``r'x`` is not
+small. A dual bound is only valid with a bound on ||x|| (then ``-b'z - ||r|| R``).
 """
 from __future__ import annotations
 
@@ -92,13 +100,38 @@ def analysis(cl, nz_inf: int, nz2: int, scale: float) -> tuple[float, float, str
     return value, float(worst), prob.status
 
 
+class RawCapture:
+    """The solver data and raw result of every cvxpy solve (instrumentation of this script)."""
+
+    def __init__(self) -> None:
+        self.last: tuple | None = None
+        from cvxpy.reductions.solvers import solving_chain
+        original = solving_chain.SolvingChain.solve_via_data
+
+        def capture(chain, problem, data, warm_start, verbose, solver_opts):
+            raw = original(chain, problem, data, warm_start, verbose, solver_opts)
+            self.last = (data, raw)
+            return raw
+        solving_chain.SolvingChain.solve_via_data = capture
+
+    def residual(self) -> tuple[float, float, float]:
+        """(|r'x| / |c'x|, max |r|, max |x|) of the last solve, r = A'z + c."""
+        data, raw = self.last
+        x, z = np.asarray(raw.x), np.asarray(raw.z)
+        r = data["A"].T @ z + data["c"]
+        return abs(float(r @ x)) / abs(float(data["c"] @ x)), float(np.abs(r).max()), \
+            float(np.abs(x).max())
+
+
 def main() -> None:
     warnings.simplefilter("ignore")
+    capture = RawCapture()
     gp = generalized_plant(Reading())
     nz_inf = gp.P.noutputs - gp.nmeas - gp.nz2
     print(f"beam, weights {WEIGHTS}, condition=False; index = 0.6 gamma1^2 + 0.4 gamma2^2")
     print(f"{'scale':>5s} {'probe':>6s} {'primal bound':>13s} {'dual':>13s} {'gap':>9s} "
-          f"{'z scale':>8s} {'analysis of K':>13s} {'violation':>9s}  status")
+          f"{'z scale':>8s} {'analysis of K':>13s} {'violation':>9s} {'status':>18s} "
+          f"{'|rx|/obj':>8s} {'max|r|':>8s} {'max|x|':>8s}")
     for scale in SCALES:
         for probe in (None, 1.0):
             d = h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, gp.nz2, weights=WEIGHTS,
@@ -106,10 +139,11 @@ def main() -> None:
                               h2_strictly_proper=gp.h2_strictly_proper, condition=False,
                               synthesizer=Synthesizer(store=None))
             c = d.info.certificate
+            rel, r_max, x_max = capture.residual()   # the optimisation stage's solve
             value, worst, status = analysis(d.closed_loop, nz_inf, gp.nz2, scale)
             print(f"{scale:5g} {'own' if probe is None else 'at 1':>6s} {c.primal:13.8f} "
                   f"{c.dual:13.8f} {c.gap:9.1e} {d.info.scaling.z_scale:8.4g} {value:13.8f} "
-                  f"{worst:9.1e}  {status}")
+                  f"{worst:9.1e} {status:>18s} {rel:8.1e} {r_max:8.1e} {x_max:8.1e}")
 
 
 if __name__ == "__main__":
