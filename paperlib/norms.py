@@ -280,6 +280,16 @@ def certainly_stable_eigenvalues(A) -> tuple[np.ndarray, np.ndarray]:
     that threshold, 1e-9 ||A||, called the stable W_s pole at -0.01 "not stable". A defective
     eigenvalue (a double integrator) has kappa = inf and is never certainly stable.
 
+    Exact zeros of ``A`` are used: A is permuted to block-triangular form (the strongly
+    connected components of its nonzero pattern, as a cascade of subsystems gives them) and
+    the eigenvalues and bounds are those of each diagonal block (the spectrum of a
+    block-triangular matrix is the union of its diagonal blocks' spectra, exactly). A
+    weight's pole next to the plant's rigid-body double pole is then judged in its own
+    block: in the beam's generalized plant with W_s's pole at -1e-4, the whole matrix gives
+    that eigenvalue kappa = 3e6 and a bound of 7e-4 (it was called uncertain, and the PBH
+    test then called the plant "not detectable", W_s's states being unobservable from y);
+    its own 2-state block gives kappa = 1 and a bound of 2e-12.
+
     Used by the synthesis' PBH check (which modes need a rank test), where a false "not
     certainly stable" only costs a rank test. It is *not* the stability test of the norms and
     of verification (:func:`is_stable`): on the engine's beam loops, nearly coincident slow
@@ -310,9 +320,30 @@ def certainly_stable_eigenvalues(A) -> tuple[np.ndarray, np.ndarray]:
     A = np.asarray(A, dtype=float)
     if A.shape[0] == 0:
         return np.zeros(0, dtype=complex), np.zeros(0, dtype=bool)
+    parts = [_block_eigenvalues(A[np.ix_(idx, idx)]) for idx in _triangular_blocks(A)]
+    return (np.concatenate([lam for lam, _ in parts]),
+            np.concatenate([ok for _, ok in parts]))
+
+
+def _triangular_blocks(A: np.ndarray) -> list[np.ndarray]:
+    """Index sets of the diagonal blocks of a block-triangular permutation of ``A``.
+
+    The strongly connected components of the directed graph with an edge i -> j where
+    A[i, j] != 0: between two components, entries are zero in one direction, so under a
+    topological order of the components A is block triangular.
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    _, labels = connected_components(csr_matrix(A != 0), directed=True, connection="strong")
+    return [np.flatnonzero(labels == k) for k in np.unique(labels)]
+
+
+def _block_eigenvalues(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues of one diagonal block and whether each is certainly stable (its bound)."""
     Ab, _ = sla.matrix_balance(A, permute=False)
     lam, yl, xr = sla.eig(Ab, left=True, right=True)
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):
         dots = np.abs(np.sum(np.conj(yl) * xr, axis=0))
         kappa = np.linalg.norm(yl, axis=0) * np.linalg.norm(xr, axis=0) / dots
     kappa = np.where(np.isfinite(kappa), kappa, np.inf)

@@ -181,9 +181,9 @@ NOTEBOOK_PARAMETERS: dict[str, dict[str, Check]] = {
                            "n_modes_truth": _int(2, 40), "overlay_masses": _reals(0.0, 0.5),
                            "masses": _reals(0.0, 5.0), "settling_bands": _reals(1e-6, 0.5),
                            "settling_dt": _real(1e-5, 0.1), "dipole_w_max": _real(1e-6, 10.0),
-                           # 1e-4 and below: the engine's PBH check wrongly calls the stable
-                           # W_s mode undetectable (the engine issue); 3e-4 is measured to work
-                           "ws_pole_variant": _real(3e-4, 1.0), "t_tail": _real(20.0, 1e5)},
+                           # down to 1e-5 the final design is measured to work (below 3e-4
+                           # the PBH check used to call the stable W_s mode undetectable)
+                           "ws_pole_variant": _real(1e-5, 1.0), "t_tail": _real(20.0, 1e5)},
     "07_reproduction": {"wide_search": _bool, "processes": _PROCESSES, "m_erratum": _PAYLOAD,
                         "calibration_wide": _bool},
     "08_true_tradeoff": {"n_points": _int(2, 1001), "youla_alpha1": _reals(0.0, 1.0),

@@ -436,12 +436,41 @@ def test_verification_is_frozen():
     ([[-1e-12]], [True]),                                   # slow: 1/(1e12 s + 1)
     ([[0.0, 1.0], [-1.0, -2e-10]], [True, True]),           # damping 1e-10
     ([[0.0, 1.0], [0.0, 0.0]], [False, False]),             # double integrator
-    ([[-1.0, 1.0], [0.0, -1.0]], [False, False]),           # Jordan block: defective, kappa = inf
+    ([[-1.0, 1.0], [0.0, -1.0]], [True, True]),             # triangular: the diagonal, exactly
+    ([[-1.0, 1.0], [-1e-30, -1.0]], [False, False]),        # no zero: defective, kappa = inf
     ([[1e-3]], [False]),
 ])
 def test_certainly_stable_eigenvalues_closed_cases(A, expected):
     _, stable = norms.certainly_stable_eigenvalues(A)
     assert sorted(stable.tolist()) == sorted(expected)
+
+
+def test_certainly_stable_eigenvalues_judge_a_cascade_block_by_itself():
+    """The beam's generalized plant with W_s's pole at -1e-4, next to the rigid-body double
+    pole at 0: taken as one block, that eigenvalue's condition number (3e6) makes its
+    round-off bound 7e-4, so it is not certain; W_s is a cascade (exact zeros above its
+    block), and in its own 2-state block it is certainly stable."""
+    from paperlib import weights as wts
+    from paperlib.plant import Reading, generalized_plant
+
+    A = np.asarray(generalized_plant(Reading(), weights={"W_s": wts.W_s(pole=1e-4)}).P.A)
+    lam, ok = norms.certainly_stable_eigenvalues(A)
+    k = int(np.argmin(np.abs(lam + 1e-4)))
+    assert abs(lam[k] + 1e-4) < 1e-12 and bool(ok[k])
+    assert ok.sum() == A.shape[0] - 2          # all but the rigid-body double pole
+    lam_full, ok_full = norms._block_eigenvalues(A)   # the same matrix as one block
+    assert not bool(ok_full[int(np.argmin(np.abs(lam_full + 1e-4)))])
+
+
+def test_triangular_blocks_partition_the_states_with_zero_blocks_between_them():
+    rng = np.random.default_rng(3)
+    A = np.zeros((6, 6))
+    A[:3, :3], A[3:, 3:] = rng.normal(size=(3, 3)), rng.normal(size=(3, 3))
+    A[3:, :3] = rng.normal(size=(3, 3))       # the first block drives the second only
+    blocks = norms._triangular_blocks(A)
+    assert sorted(sorted(b.tolist()) for b in blocks) == [[0, 1, 2], [3, 4, 5]]
+    lam, _ = norms.certainly_stable_eigenvalues(A)
+    assert np.allclose(np.sort_complex(lam), np.sort_complex(np.linalg.eigvals(A)))
 
 
 @pytest.mark.parametrize("scale", [1e-6, 1e-3, 1.0, 1e3, 1e6])

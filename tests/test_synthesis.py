@@ -663,3 +663,16 @@ def test_beam_with_four_modes_is_designed():
     gp = generalized_plant(Reading(n_modes=4))
     d = hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon)
     check_design(gp.P_hinf, d)
+
+
+@pytest.mark.parametrize("pole", [1e-4, 1e-5])
+def test_beam_with_w_s_pole_next_to_the_rigid_body_pair_is_designed(pole):
+    """W_s's pole at -1e-4 (or -1e-5), next to the beam's double pole at 0: in the whole A
+    its eigenvalue's condition number (3e6) made the round-off bound 7e-4, the mode was
+    called uncertain and, being unobservable from y, 'not detectable'. In its own diagonal
+    block (W_s is a cascade: exact zeros above it) it is certainly stable."""
+    from paperlib import weights as wts
+
+    gp = generalized_plant(Reading(), weights={"W_s": wts.W_s(pole=pole)})
+    d = hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon, condition=False)
+    check_design(gp.P_hinf, d)

@@ -55,7 +55,7 @@ def test_kernel_names_modules_and_functions_are_not_parameters():
     ("06_time_simulation", "t_tail", 1.0, "t_tail = 1.0 is out of range"),
     ("06_time_simulation", "t_final", 2000.0, "t_final = 2000.0 is out of range: allowed below"),
     ("06_time_simulation", "overlay_masses", [0.0, 0.5], "overlay_masses = \\[0.0, 0.5\\] is out of range"),
-    ("06_time_simulation", "ws_pole_variant", 1e-4, "ws_pole_variant = 0.0001 is out of range"),
+    ("06_time_simulation", "ws_pole_variant", 1e-6, "ws_pole_variant = 1e-06 is out of range"),
     ("06_time_simulation", "settling_bands", [0.02, 0.7], "settling_bands\\[1\\] = 0.7 is out of range"),
     ("05_alpha_search", "progress", 1, "progress = 1 is out of range: allowed True or False"),
     ("01_modelling", "m_values", [0.0, -0.1], "m_values\\[1\\] = -0.1 is out of range"),
