@@ -313,6 +313,24 @@ def test_not_stabilizable_raised_before_solve(monkeypatch, reach_u, seen_y, word
             call()
 
 
+def test_beam_capped_mixed_designs_hold_the_cap_and_trade_gamma2_monotonically():
+    """Eq. (28) on the beam (common Lyapunov, condition=False): hinf_max = 0.13 failed with
+    hinf_max_exceeded (the bare row mu <= mu_max was met to 3e-6 only, above CAP_RTOL); the
+    normalised cap row holds it. The constrained optimum cannot rise when the cap is relaxed."""
+    from paperlib.synthesis.options import CAP_RTOL
+
+    gp = generalized_plant(Reading())
+    g2 = []
+    for cap in (0.125, 0.13, 0.14):
+        d = h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, gp.nz2, hinf_max=cap, condition=False,
+                          h2_strictly_proper=gp.h2_strictly_proper)
+        check_design(gp.P, d, nz_inf=gp.P.noutputs - gp.nmeas - gp.nz2, nz2=gp.nz2,
+                     h2_strictly_proper=gp.h2_strictly_proper)
+        assert d.gamma1_bound <= cap * (1 + CAP_RTOL)
+        g2.append(d.gamma2_bound)
+    assert g2[0] >= g2[1] >= g2[2], g2
+
+
 def test_hinf_max_below_optimum():
     with pytest.raises(InfeasibleError) as info:
         h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, hinf_max=0.9 * SGC_HINF_OPT)

@@ -17,7 +17,7 @@ import cvxpy as cp
 import numpy as np
 
 from ..errors import InfeasibleError
-from .options import FIXED_X_T0, OBJECTIVE_WEIGHT, SynthesisOptions
+from .options import CAP_ROW_WEIGHT, FIXED_X_T0, OBJECTIVE_WEIGHT, SynthesisOptions
 from .solver import SolveResult, _clarabel_solve
 from .preprocess import _Plant, _Spec
 
@@ -76,7 +76,7 @@ class _Problem:
                 self.p.update({f"C1_{tag}": par((nz, n)), f"D11_{tag}": par((nz, nw)),
                                f"D12_{tag}": par((nz, nu))})
         if s.mu_cap:
-            self.p["mu_max"] = par(nonneg=True)
+            self.p.update(cap_w=par(pos=True), cap_rhs=par(nonneg=True))
         if s.conditioning:
             # the relaxed objective bound, its row scaled by w (cw_mu = w c_mu, ...)
             self.p.update(obj_max=par(nonneg=True), cw_mu=par(nonneg=True),
@@ -189,7 +189,7 @@ class _Problem:
             if s.d2_zero:
                 cons.append(_cols(Db2, E2) == 0)
         if s.mu_cap:
-            cons.append(v["mu"] <= p["mu_max"])
+            cons.append(p["cap_w"] * v["mu"] <= p["cap_rhs"])   # see _cap_row
         if s.conditioning:
             # trace bounds: linear, and X, Y > 0 here, so they also bound X, Y <= rho I
             cons += [_level_cost(p, v, "cw") <= p["obj_max"], cp.trace(X) <= p["rho"],
@@ -295,7 +295,7 @@ class _FixedXProblem:
             self.p.update({"C1_2": par((s.nz2, n)), "D12_2": par((s.nz2, nu)),
                            "Cb2Xi": par((s.nz2, n)), "S2": par((s.nz2, s.nz2), symmetric=True)})
         if s.mu_cap:
-            self.p["mu_max"] = par(nonneg=True)
+            self.p.update(cap_w=par(pos=True), cap_rhs=par(nonneg=True))
         self.v = {"Y": cp.Variable((n, n), symmetric=True), "Lh": cp.Variable((n, ny)),
                   "Mh": cp.Variable((nu, n)), "t": cp.Variable()}
         if s.nz_inf:
@@ -339,7 +339,7 @@ class _FixedXProblem:
             cons += [_sym(H2) >> eps * np.eye(n + s.nz2),
                      p["alpha"] * cp.trace(v["Qt"]) <= v["nu"]]
         if s.mu_cap:
-            cons.append(v["mu"] <= p["mu_max"])
+            cons.append(p["cap_w"] * v["mu"] <= p["cap_rhs"])   # see _cap_row
         cons += [_level_cost(p, v, "cw") <= p["obj_max"], cp.trace(Y) <= p["rho"],
                  v["t"] <= p["t0"], _sym(Y - p["Xi"] - v["t"] * p["Kc"]) >> 0]
         return cons
@@ -444,9 +444,23 @@ def _values(pl: _Plant, spec: _Spec, opts: SynthesisOptions,
     c_mu, c_nu = spec.c_mu / f1, spec.c_nu / f2
     unit = max(c_mu, c_nu) / weight
     values.update(eps=opts.lmi_margin, c_mu=c_mu / unit, c_nu=c_nu / unit,
-                  alpha=spec.alpha, radius=opts.variable_radius, objective_unit=unit,
-                  mu_max=None if spec.mu_max is None else spec.mu_max * f1)
+                  alpha=spec.alpha, radius=opts.variable_radius, objective_unit=unit)
+    if spec.mu_max is not None:
+        values.update(_cap_row(spec.mu_max * f1))
     return values
+
+
+def _cap_row(mu_max: float) -> dict[str, float]:
+    """Parameters of the H-inf cap row ``cap_w mu <= cap_rhs``, i.e. mu <= ``mu_max``.
+
+    Clarabel's feasibility test of a row is relative to the size of the whole iterate, so the
+    bare row ``mu <= mu_max`` (mu_max ~ 4e-4 in the scaled units of the beam's capped
+    problem, the probe being taken without the cap) was met only to 3e-6 relative, above
+    :data:`~paperlib.synthesis.options.CAP_RTOL`: hinf_max = 0.13 failed with
+    ``hinf_max_exceeded``. The row is divided by mu_max and scaled by
+    :data:`~paperlib.synthesis.options.CAP_ROW_WEIGHT`.
+    """
+    return dict(cap_w=CAP_ROW_WEIGHT / mu_max, cap_rhs=CAP_ROW_WEIGHT)
 
 
 def _base_structure(pl: _Plant, spec: _Spec, opts: SynthesisOptions, nh_zero: bool,

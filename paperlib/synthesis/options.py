@@ -56,6 +56,9 @@ PROBE_OPTIONS = ("solver_tol", "margin", "static_regularization", "max_iter",
 
 AXIS_RTOL = 1e-9   # |Re s| <= AXIS_RTOL * max|s|: a pole named in a solver failure as undamped
 CAP_RTOL = 1e-6   # relative excess of the gamma1 bound over hinf_max that is accepted
+#: Scale of the H-inf cap row (mu / mu_max) * CAP_ROW_WEIGHT <= CAP_ROW_WEIGHT
+#: (see :func:`paperlib.synthesis.lmis._cap_row`).
+CAP_ROW_WEIGHT = 1.0
 RELAX_LADDER = (1e-2, 3e-2, 1e-1)   # conditioning relaxations tried after a failed verification
 
 FIXED_X_T0 = 0.2   # chord end t0 of the fixed-X margin, as a fraction of the smallest eig of X
