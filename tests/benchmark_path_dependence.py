@@ -33,6 +33,11 @@ returned point ``r'x`` is tiny (|r'x| / objective <= 4e-6), but the point itself
 (max |x| 4e4 .. 1.3e6, trace(X) up to 3e5 in the scaled coordinates): the infimum is
 approached with growing Lyapunov variables, and along that direction ``r'x`` is not
 small. A dual bound is only valid with a bound on ||x|| (then ``-b'z - ||r|| R``).
+
+The second table needs no second path: scale 0.7, own probe, the same solve stopped earlier
+(``gap_tol`` 2e-8 instead of the default 1e-8). Measured: 80 iterations, primal 0.0262804,
+dual 0.0262804; the default run creeps on for 89 more iterations to a primal of 0.0260367,
+0.9 % below the earlier stop's dual: that dual was not a lower bound.
 """
 from __future__ import annotations
 
@@ -144,6 +149,15 @@ def main() -> None:
             print(f"{scale:5g} {'own' if probe is None else 'at 1':>6s} {c.primal:13.8f} "
                   f"{c.dual:13.8f} {c.gap:9.1e} {d.info.scaling.z_scale:8.4g} {value:13.8f} "
                   f"{worst:9.1e} {status:>18s} {rel:8.1e} {r_max:8.1e} {x_max:8.1e}")
+    print("\nscale 0.7, own probe, the same solve stopped at two gap tolerances:")
+    print(f"{'gap_tol':>8s} {'iterations':>10s} {'primal bound':>13s} {'dual':>13s}")
+    for gap_tol in (2e-8, None):
+        d = h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, gp.nz2, weights=WEIGHTS, lyapunov_scale=0.7,
+                          h2_strictly_proper=gp.h2_strictly_proper, condition=False,
+                          gap_tol=gap_tol, synthesizer=Synthesizer(store=None))
+        c = d.info.certificate
+        print(f"{'default' if gap_tol is None else f'{gap_tol:g}':>8s} {d.iterations:10d} "
+              f"{c.primal:13.8f} {c.dual:13.8f}")
 
 
 if __name__ == "__main__":

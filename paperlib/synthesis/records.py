@@ -69,7 +69,10 @@ class Certificate:
         (``-b0' z``, ``b0`` the margin-free constant term). It would bound the LMI optimum
         from below for an exactly dual-feasible point; Clarabel's is feasible only to its
         tolerance, and measured it was *above* an achieved value: by 1.9e-5 (SGC 1997
-        H-inf) and 0.3 % on the beam's H-inf problem, whose optimum is not attained. So
+        H-inf) and 0.3 % on the beam's H-inf problem, whose optimum is not attained, and on
+        the beam's mixed problem at lyapunov_scale 0.7 the dual of a solve stopped at
+        gap_tol 2e-8 (80 iterations) lay 0.9 % above the primal the default solve reached
+        89 iterations later (``tests/benchmark_path_dependence.py``). So
         it is the solver's claim, not a rigorous certificate; ``gap`` says where the solver
         stopped, not how far the optimum is.
     gap : float
