@@ -64,6 +64,10 @@ NOTEBOOK_PAPERMILL_VOLATILE = ("start_time", "end_time", "duration", "exception"
 #: Keys removed from every cell's metadata: ``papermill`` (start/end/duration/status/exception)
 #: and nbclient's ``execution`` timestamps (``iopub.*``, ``shell.execute_reply``).
 CELL_VOLATILE = ("papermill", "execution")
+#: Tag of a code cell whose outputs depend on the run itself (wall times): its outputs are
+#: removed from the published notebook, so ``make reproduce`` on any machine leaves the
+#: repository unchanged; they are shown when the notebook is run.
+VOLATILE_OUTPUT_TAG = "volatile-output"
 
 
 def discover(selection: Sequence[str] = (), notebooks_dir: Path = NOTEBOOKS_DIR) -> list[Path]:
@@ -94,7 +98,8 @@ def normalise(nb) -> bool:
     *every* cell (markdown too) ``metadata.papermill`` and ``metadata.execution``; adjacent
     stream outputs of a code cell are merged (their split depends on timing). Kept: tags,
     the rest of ``metadata.papermill`` (parameters, version), kernelspec, language_info, outputs
-    and execution counts. ``kernelspec.name`` is set to ``python3``.
+    and execution counts, except in code cells tagged :data:`VOLATILE_OUTPUT_TAG`, whose
+    outputs and execution count are removed. ``kernelspec.name`` is set to ``python3``.
     """
     changed = False
     pm = nb.metadata.get("papermill")
@@ -114,7 +119,18 @@ def normalise(nb) -> bool:
                 changed = True
         if cell.cell_type == "code":
             changed = _coalesce_streams(cell) or changed
+            changed = _drop_volatile_outputs(cell) or changed
     return changed
+
+
+def _drop_volatile_outputs(cell) -> bool:
+    """Empty the outputs of a code cell tagged :data:`VOLATILE_OUTPUT_TAG`; True if it changed."""
+    if VOLATILE_OUTPUT_TAG not in cell.metadata.get("tags", []):
+        return False
+    if not cell.get("outputs") and cell.get("execution_count") is None:
+        return False
+    cell["outputs"], cell["execution_count"] = [], None
+    return True
 
 
 def _coalesce_streams(cell) -> bool:

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from paperlib.reproduce import CELL_VOLATILE, NOTEBOOK_PAPERMILL_VOLATILE
+from paperlib.reproduce import CELL_VOLATILE, NOTEBOOK_PAPERMILL_VOLATILE, VOLATILE_OUTPUT_TAG
 
 REPO = Path(__file__).resolve().parent.parent
 NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
@@ -65,10 +65,23 @@ def test_kernelspec_is_python3(path):
     assert load(path)["metadata"]["kernelspec"]["name"] == "python3"
 
 
+def volatile(cell) -> bool:
+    """Outputs removed on publishing (wall times): see paperlib.reproduce.VOLATILE_OUTPUT_TAG."""
+    return VOLATILE_OUTPUT_TAG in cell.get("metadata", {}).get("tags", [])
+
+
 def test_every_code_cell_was_executed(path):
     missing = [i for i, c in enumerate(load(path)["cells"])
-               if c["cell_type"] == "code" and source(c).strip() and c.get("execution_count") is None]
+               if c["cell_type"] == "code" and source(c).strip() and not volatile(c)
+               and c.get("execution_count") is None]
     assert not missing, f"code cells without execution count (run `make reproduce`): {missing}"
+
+
+def test_volatile_cells_are_unchecked_and_published_empty(path):
+    for cell in (c for c in code_cells(load(path)) if volatile(c)):
+        head = source(cell).splitlines()[0]
+        assert not source(cell).lstrip().startswith(CHECK_MARK), f"checked and volatile: {head}"
+        assert not cell.get("outputs") and cell.get("execution_count") is None, head
 
 
 def test_checked_cells_have_output_and_no_stderr(path):
