@@ -98,8 +98,8 @@ def normalise(nb) -> bool:
     *every* cell (markdown too) ``metadata.papermill`` and ``metadata.execution``; adjacent
     stream outputs of a code cell are merged (their split depends on timing). Kept: tags,
     the rest of ``metadata.papermill`` (parameters, version), kernelspec, language_info, outputs
-    and execution counts, except in code cells tagged :data:`VOLATILE_OUTPUT_TAG`, whose
-    outputs and execution count are removed. ``kernelspec.name`` is set to ``python3``.
+    and execution counts, except the outputs of code cells tagged :data:`VOLATILE_OUTPUT_TAG`,
+    which are removed (their execution count stays). ``kernelspec.name`` is set to ``python3``.
     """
     changed = False
     pm = nb.metadata.get("papermill")
@@ -125,11 +125,9 @@ def normalise(nb) -> bool:
 
 def _drop_volatile_outputs(cell) -> bool:
     """Empty the outputs of a code cell tagged :data:`VOLATILE_OUTPUT_TAG`; True if it changed."""
-    if VOLATILE_OUTPUT_TAG not in cell.metadata.get("tags", []):
+    if VOLATILE_OUTPUT_TAG not in cell.metadata.get("tags", []) or not cell.get("outputs"):
         return False
-    if not cell.get("outputs") and cell.get("execution_count") is None:
-        return False
-    cell["outputs"], cell["execution_count"] = [], None
+    cell["outputs"] = []
     return True
 
 

@@ -72,8 +72,7 @@ def volatile(cell) -> bool:
 
 def test_every_code_cell_was_executed(path):
     missing = [i for i, c in enumerate(load(path)["cells"])
-               if c["cell_type"] == "code" and source(c).strip() and not volatile(c)
-               and c.get("execution_count") is None]
+               if c["cell_type"] == "code" and source(c).strip() and c.get("execution_count") is None]
     assert not missing, f"code cells without execution count (run `make reproduce`): {missing}"
 
 
@@ -81,7 +80,7 @@ def test_volatile_cells_are_unchecked_and_published_empty(path):
     for cell in (c for c in code_cells(load(path)) if volatile(c)):
         head = source(cell).splitlines()[0]
         assert not source(cell).lstrip().startswith(CHECK_MARK), f"checked and volatile: {head}"
-        assert not cell.get("outputs") and cell.get("execution_count") is None, head
+        assert not cell.get("outputs"), head
 
 
 def test_checked_cells_have_output_and_no_stderr(path):

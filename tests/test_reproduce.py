@@ -48,8 +48,8 @@ def test_split_stream_outputs_are_merged():
 
 
 def test_outputs_of_cells_tagged_volatile_output_are_not_published():
-    """Wall times change with every run: a cell tagged volatile-output loses its outputs and
-    execution count; an untagged cell keeps them."""
+    """Wall times change with every run: a cell tagged volatile-output loses its outputs (it
+    keeps its execution count: it was run); an untagged cell keeps them."""
     from nbformat.v4 import new_output
 
     nb = volatile_notebook()
@@ -59,7 +59,7 @@ def test_outputs_of_cells_tagged_volatile_output_are_not_published():
     nb.cells[1].outputs = [new_output("stream", name="stdout", text="kept\n")]
     nb.cells.append(timed)
     assert reproduce.normalise(nb)
-    assert nb.cells[2].outputs == [] and nb.cells[2].execution_count is None
+    assert nb.cells[2].outputs == [] and nb.cells[2].execution_count == 7
     assert nb.cells[2].metadata == {"tags": [reproduce.VOLATILE_OUTPUT_TAG]}
     assert [o.text for o in nb.cells[1].outputs] == ["kept\n"]
     assert nb.cells[1].execution_count == 1
