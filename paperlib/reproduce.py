@@ -64,9 +64,9 @@ NOTEBOOK_PAPERMILL_VOLATILE = ("start_time", "end_time", "duration", "exception"
 #: Keys removed from every cell's metadata: ``papermill`` (start/end/duration/status/exception)
 #: and nbclient's ``execution`` timestamps (``iopub.*``, ``shell.execute_reply``).
 CELL_VOLATILE = ("papermill", "execution")
-#: Tag of a code cell whose outputs depend on the run itself (wall times): its outputs are
-#: removed from the published notebook, so ``make reproduce`` on any machine leaves the
-#: repository unchanged; they are shown when the notebook is run.
+#: Tag of a code cell whose outputs change with every run (wall times): its outputs are
+#: removed from the published notebook, so they never change the repository; they are shown
+#: when the notebook is run.
 VOLATILE_OUTPUT_TAG = "volatile-output"
 
 
