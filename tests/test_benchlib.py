@@ -135,3 +135,19 @@ def test_engine_not_worse_than_reference(rec):
     assert out["achieved"] <= rec["reference"] * (1 + SERIOUS), (
         f"achieved {out['achieved']:.6g} > reference {rec['reference']:.6g} + 2 % "
         f"({100 * out['rel']:+.2f} %)")
+
+
+@pytest.mark.parametrize("rec", [r for r in _refs() if r["plant"] in ("TF1", "TF2", "TF3")
+                                 and r.get("settled", False)],
+                         ids=lambda r: f"{r['plant']}-{r['kind']}")
+def test_integrator_chain_plants_design_within_half_a_percent(rec):
+    """COMPleib's TF1-TF3 (a triple pole at 0 next to poles at -1e-5 and -3.2e-3) were refused
+    as "not detectable at s = 0": the PBH test balanced A alone, whose Osborne scaling
+    (up to 3.4e10) blew C2 up until [A; C2] looked rank deficient. Balanced together with
+    B2 and C2 they are stabilizable and detectable, and the designs reach the reference."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        out = run_problem(rec)
+    assert out["status"].startswith("design"), f"{out['status']}: {out['error']}"
+    assert out["stable"]
+    assert abs(out["rel"]) <= 0.005, f"{100 * out['rel']:+.3f} % from the reference"

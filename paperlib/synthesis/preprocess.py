@@ -152,11 +152,15 @@ def _check_stabilizable(A: np.ndarray, B2: np.ndarray, C2: np.ndarray) -> None:
     Only eigenvalues that are not certainly stable are tested
     (:func:`paperlib.norms.certainly_stable_eigenvalues`: a round-off bound of each
     eigenvalue, invariant to the units of state and time). The rank test runs on the
-    diagonally balanced data with a threshold relative to the blocks' own norms
-    (:data:`~paperlib.synthesis.options.PBH_RTOL`).
+    data diagonally balanced as [[A, B2], [C2, 0]] (:func:`_balance_vector`) with a threshold
+    relative to the blocks' own norms (:data:`~paperlib.synthesis.options.PBH_RTOL`).
+    Balancing A alone was wrong for COMPleib's TF1-TF3 (an integrator chain feeding a pole
+    at -1e-5 through 0.05): its scaling reached 3.4e10, multiplied C2 by as much, and
+    [A; C2] at s = 0 looked rank deficient (relative singular value below 1e-10) although
+    it is 0.62 unbalanced; the three plants design within 0.5 % of their references.
     """
     n = A.shape[0]
-    _, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
+    scale = _balance_vector(A, B2, C2)
     Ab, B2b, C2b = A * scale[None, :] / scale[:, None], B2 / scale[:, None], C2 * scale[None, :]
     lams, stable = certainly_stable_eigenvalues(A)
     for lam in lams[~stable]:
