@@ -205,3 +205,29 @@ def test_uncapped_lmis_are_never_called_infeasible():
     plant = benchlib.load_plants()["FS"]
     d = hinfsyn_lmi(plant.statespace(), plant.ny, plant.nu)
     assert d.gamma1 == pytest.approx(77918.6, rel=1e-3)
+
+
+def test_retry_ladder_skips_a_regularization_above_its_tolerance():
+    """After a failed solve at (1e-8, 1e-8) the engine retried at (1e-8, 1e-6), which never
+    succeeded in a whole reproduce (a regularized KKT system cannot meet a tolerance below
+    its regularization); every other pair is still tried, in order, and the last error names
+    them all."""
+    from paperlib.synthesis import solver
+    from paperlib.synthesis.options import SynthesisOptions
+
+    assert solver._retry_settings(SynthesisOptions()) == [
+        (1e-8, 1e-8), (1e-6, 1e-8), (1e-6, 1e-6), (1e-5, 1e-8), (1e-5, 1e-6)]
+    # the caller's own pair is kept even when its regularization is above its tolerance
+    assert solver._retry_settings(SynthesisOptions(static_regularization=1e-6))[0] == (1e-8, 1e-6)
+    tried = []
+
+    class Failing:
+        def solve(self, values, opts):
+            tried.append((opts.solver_tol, opts.static_regularization, values["eps"]))
+            raise SolverError("Clarabel stopped", status="solver_error")
+
+    with pytest.raises(SolverError, match=r"all 5 solver settings.*\(1e-05, 1e-06\)") as err:
+        solver._solve_with_retries(Failing(), {}, SynthesisOptions(), "optimisation")
+    assert err.value.status == "solver_error"
+    assert [t[:2] for t in tried] == solver._retry_settings(SynthesisOptions())
+    assert [t[2] for t in tried] == [10 * t[0] for t in tried]   # margin follows the tolerance

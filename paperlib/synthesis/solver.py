@@ -116,6 +116,25 @@ class Attempts:
     tol: float
 
 
+def _retry_settings(opts: SynthesisOptions) -> list[tuple[float, float]]:
+    """(tolerance, static regularization) pairs tried in order by :func:`_solve_with_retries`.
+
+    First the options' own pair, then every looser tolerance of
+    :data:`~paperlib.synthesis.options.RETRY_TOLERANCES` with every regularization of
+    :data:`~paperlib.synthesis.options.RETRY_REGULARIZATION`, except a retry whose
+    regularization exceeds its tolerance: the regularized KKT system then cannot deliver
+    residuals below the tolerance. Measured in a whole ``make reproduce`` (2026-12-17): the
+    pair (1e-8, 1e-6) was tried 3 times and never succeeded; it cost 93 iterations in
+    notebook 05's alpha search and 200 iterations (14.5 s) in notebook 09, whose solves all
+    passed at a later pair.
+    """
+    tols = [opts.solver_tol] + [t for t in RETRY_TOLERANCES if t > opts.solver_tol]
+    regs = [opts.static_regularization] + [r for r in RETRY_REGULARIZATION
+                                           if r > opts.static_regularization]
+    pairs = [(t, r) for t in tols for r in regs]
+    return pairs[:1] + [(t, r) for t, r in pairs[1:] if r <= t]
+
+
 def _solve_with_retries(prob, values: dict, opts: SynthesisOptions, stage: str) -> Attempts:
     """Solve at ``opts.solver_tol``; on a failed or inaccurate solve retry at looser settings.
 
@@ -123,6 +142,7 @@ def _solve_with_retries(prob, values: dict, opts: SynthesisOptions, stage: str) 
     regularization (:data:`~paperlib.synthesis.options.RETRY_REGULARIZATION`) or a looser
     tolerance (with the LMI margin scaled along) often converges; the design is verified
     independently either way, so a looser solve can cost optimality but not correctness.
+    The settings are those of :func:`_retry_settings`, in order.
 
     Raises
     ------
@@ -131,12 +151,9 @@ def _solve_with_retries(prob, values: dict, opts: SynthesisOptions, stage: str) 
     SolverError
         Every setting failed (the last error, with its status).
     """
-    tols = [opts.solver_tol] + [t for t in RETRY_TOLERANCES if t > opts.solver_tol]
-    regs = [opts.static_regularization] + [r for r in RETRY_REGULARIZATION
-                                           if r > opts.static_regularization]
-    iters, t_solve, error, tries = 0, 0.0, None, 0
-    for tol, reg in ((t, r) for t in tols for r in regs):
-        tries += 1
+    pairs = _retry_settings(opts)
+    iters, t_solve, error = 0, 0.0, None
+    for tol, reg in pairs:
         o = dataclasses.replace(opts, solver_tol=tol, static_regularization=reg)
         values["eps"] = o.lmi_margin
         try:
@@ -148,6 +165,7 @@ def _solve_with_retries(prob, values: dict, opts: SynthesisOptions, stage: str) 
             raise
         except SolverError as exc:
             error = exc
-    raise SolverError(f"the {stage} stage failed at all {tries} solver settings tried "
-                      f"(tolerances {tols}, regularizations {regs}); the last: {error.message}",
+    tried = ", ".join(f"({t:g}, {r:g})" for t, r in pairs)
+    raise SolverError(f"the {stage} stage failed at all {len(pairs)} solver settings tried "
+                      f"((tolerance, regularization): {tried}); the last: {error.message}",
                       status=error.status) from error
