@@ -151,3 +151,24 @@ def test_integrator_chain_plants_design_within_half_a_percent(rec):
     assert out["status"].startswith("design"), f"{out['status']}: {out['error']}"
     assert out["stable"]
     assert abs(out["rel"]) <= 0.005, f"{100 * out['rel']:+.3f} % from the reference"
+
+
+@pytest.mark.parametrize("name", ["ROC8", "ROC9"])
+def test_loop_with_a_pole_on_the_axis_is_redesigned_with_a_decay_floor(name):
+    """COMPleib's ROC8 and ROC9 H2 problems: every candidate's loop had a pole within 1e-11
+    .. 1e-8 of the imaginary axis (least damping ratio below the required 1e-6), and the
+    engine raised VerificationError. It now repeats the design with a decay-rate floor of
+    DECAY_FLOOR_RTOL times the plant's time scale, stated in the Design, and the verified
+    loop is within 0.5 % of the reference."""
+    from paperlib.synthesis import h2syn_lmi
+    from paperlib.synthesis.options import DECAY_FLOOR_RTOL
+
+    rec = next(r for r in _refs() if r["plant"] == name and r["kind"] == "h2")
+    plant = benchlib.load_plants()[name]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        d = h2syn_lmi(plant.statespace(), plant.ny, plant.nu)
+    sigma = DECAY_FLOOR_RTOL * d.info.scaling.time_scale
+    assert d.info.decay_rate == pytest.approx(sigma, rel=1e-12)
+    assert np.linalg.eigvals(d.closed_loop.A).real.max() <= -sigma
+    assert abs(d.gamma2 / rec["reference"] - 1) <= 0.005

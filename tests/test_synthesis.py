@@ -694,3 +694,30 @@ def test_beam_with_w_s_pole_next_to_the_rigid_body_pair_is_designed(pole):
     gp = generalized_plant(Reading(), weights={"W_s": wts.W_s(pole=pole)})
     d = hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon, condition=False)
     check_design(gp.P_hinf, d)
+
+
+@pytest.mark.parametrize("kind", ["hinf", "h2", "mixed"])
+def test_decay_rate_floor_moves_every_pole_left_and_costs_performance(kind):
+    """Option decay_rate (the plant shifted to A + sigma I, the controller shifted back): the
+    verified loop has every pole at Re p <= -sigma, and the floor cannot lower the optimum.
+    sigma = 2 binds for all three SGC designs (their spectral abscissae without it are
+    -1.54, -0.54 and -1.20)."""
+    sigma = 2.0
+    design = {"hinf": lambda **k: hinfsyn_lmi(SGC_HINF, 1, 1, **k),
+              "h2": lambda **k: h2syn_lmi(SGC_H2, 1, 1, **k),
+              "mixed": lambda **k: h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, **k)}[kind]
+    plant = {"hinf": SGC_HINF, "h2": SGC_H2, "mixed": SGC_MIXED}[kind]
+    free, floored = design(), design(decay_rate=sigma)
+    assert np.linalg.eigvals(free.closed_loop.A).real.max() > -sigma
+    assert np.linalg.eigvals(floored.closed_loop.A).real.max() <= -sigma
+    check_design(plant, floored, nz_inf=2 if kind == "mixed" else None,
+                 nz2=3 if kind == "mixed" else None)
+    assert floored.info.decay_rate == sigma and free.info.decay_rate == 0.0
+    for key in ("gamma1_bound", "gamma2_bound"):
+        if getattr(free, key) is not None:
+            assert getattr(floored, key) > getattr(free, key)
+
+
+def test_decay_rate_is_validated():
+    with pytest.raises(ValueError, match="decay_rate"):
+        hinfsyn_lmi(SGC_HINF, 1, 1, decay_rate=-1.0)

@@ -19,8 +19,9 @@ from ..errors import (InfeasibleError, NotStabilizableError, SolverError, Synthe
 from ..norms import verify
 from .conditioning import _candidates
 from .lmis import _base_structure, _FixedXProblem, _nh_zero, _Problem, _Structure, _values
-from .options import AXIS_RTOL, CAP_RTOL, MIN_WEIGHT, SynthesisOptions
-from .preprocess import _as_statespace, _Plant, _prepare, _Spec
+from .options import (AXIS_RTOL, CAP_RTOL, DECAY_FLOOR_RTOL, MIN_WEIGHT,
+                      SynthesisOptions)
+from .preprocess import _as_statespace, _Plant, _prepare, _shifted, _Spec
 from .reconstruct import _exact_d2_zero, _reconstruct, _unscale_controller
 from .records import Certificate, Design, SynthesisInfo
 from .scaling import _scaled_by_probe
@@ -28,6 +29,10 @@ from .solver import SolveResult, _solve_with_retries
 from .store import DesignStore
 
 __all__ = ["Synthesizer"]
+
+#: Verification statuses after which the design is repeated with a decay-rate floor
+#: (:data:`~paperlib.synthesis.options.DECAY_FLOOR_RTOL`).
+DECAY_FALLBACK_STATUSES = ("unstable", "not robustly stable")
 
 
 class Synthesizer:
@@ -102,18 +107,37 @@ class Synthesizer:
 
     def _compute(self, P: ct.StateSpace, nmeas: int, ncon: int, spec: _Spec,
                  opts: SynthesisOptions, from_tf: bool) -> Design:
-        """Every stage of :meth:`design` (no store)."""
+        """Every stage of :meth:`design` (no store), with the decay-rate fallback.
+
+        If every candidate's loop fails verification as unstable or not robustly stable
+        (:data:`DECAY_FALLBACK_STATUSES`: the LMI infimum sits at a loop with a pole on the
+        imaginary axis), the design is repeated once with a decay-rate floor of
+        :data:`~paperlib.synthesis.options.DECAY_FLOOR_RTOL` times the plant's time scale;
+        the returned Design states it (``info.decay_rate``).
+        """
         t_start = time.perf_counter()
+        pl = _prepared(P, nmeas, ncon, spec, opts, from_tf)
+        if opts.decay_rate > 0:
+            return self._stages(P, nmeas, ncon, _shifted(pl, opts.decay_rate), spec, opts,
+                                t_start)
         try:
-            pl = _prepare(P, nmeas, ncon, spec, opts)
-        except NotStabilizableError as exc:
-            if not from_tf:
+            return self._stages(P, nmeas, ncon, pl, spec, opts, t_start)
+        except VerificationError as exc:
+            if exc.status not in DECAY_FALLBACK_STATUSES:
                 raise
-            raise NotStabilizableError(
-                f"{exc} of the plant's realization: it was given as a transfer function and "
-                f"its minimal realization ({P.nstates} states) keeps near-cancelling copies "
-                f"of its poles that fail the test; pass a StateSpace realization instead",
-                status="transfer_function_realization") from exc
+            sigma = DECAY_FLOOR_RTOL * pl.w0
+            try:
+                return self._stages(P, nmeas, ncon, _shifted(pl, sigma), spec,
+                                    dataclasses.replace(opts, decay_rate=sigma), t_start)
+            except SynthesisError as retry:
+                raise VerificationError(
+                    f"{exc.message}; the retry with a closed-loop decay-rate floor of "
+                    f"{sigma:.3g} rad/s failed too ({type(retry).__name__}: {retry.status})",
+                    status=exc.status) from retry
+
+    def _stages(self, P: ct.StateSpace, nmeas: int, ncon: int, pl: _Plant, spec: _Spec,
+                opts: SynthesisOptions, t_start: float) -> Design:
+        """Probe, optimisation, conditioning, reconstruction and verification of ``pl``."""
         nh_zero, d2_zero = _nh_zero(pl, spec, opts)
         base = _base_structure(pl, spec, opts, nh_zero, d2_zero)
         pspec = spec
@@ -132,7 +156,7 @@ class Synthesizer:
         except SolverError as exc:
             if spec.mu_max is not None:
                 self._check_cap_feasible(P, nmeas, ncon, spec, opts)
-            raise SolverError(f"{exc.message}{_axis_hint(pl.A, pl.w0)}",
+            raise SolverError(f"{exc.message}{_axis_hint(pl.A - pl.shift * np.eye(pl.A.shape[0]), pl.w0)}",
                               status=exc.status) from exc
         certificate = _certificate(att.result, spec, att.tol, values["objective_unit"])
         iters, t_solve = att.iterations + it0, att.solve_time + ts0
@@ -197,6 +221,28 @@ class Synthesizer:
                                   status="hinf_max_below_optimum")
 
 
+def _prepared(P: ct.StateSpace, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions,
+              from_tf: bool) -> _Plant:
+    """:func:`~paperlib.synthesis.preprocess._prepare`, naming a transfer-function origin.
+
+    Raises
+    ------
+    NotStabilizableError
+        As ``_prepare``; for a plant given as a transfer function the message says that its
+        realization failed the test (status "transfer_function_realization").
+    """
+    try:
+        return _prepare(P, nmeas, ncon, spec, opts)
+    except NotStabilizableError as exc:
+        if not from_tf:
+            raise
+        raise NotStabilizableError(
+            f"{exc} of the plant's realization: it was given as a transfer function and "
+            f"its minimal realization ({P.nstates} states) keeps near-cancelling copies "
+            f"of its poles that fail the test; pass a StateSpace realization instead",
+            status="transfer_function_realization") from exc
+
+
 def _axis_hint(A: np.ndarray, w0: float) -> str:
     """A sentence naming the plant's poles on the imaginary axis (relative test), or ''.
 
@@ -240,6 +286,7 @@ def _finish(P, pl: _Plant, spec: _Spec, cand, opts: SynthesisOptions,
     sol = cand.sol
     Ak, Bk, Ck, Dk, cond_xy = _reconstruct(pl, sol)
     Ak, Bk, Ck, Dk = _unscale_controller(pl, Ak, Bk, Ck, Dk)
+    Ak = Ak - opts.decay_rate * np.eye(Ak.shape[0])   # K of the shifted plant moved back
     K = ct.ss(Ak, Bk, Ck, Dk, inputs=P.output_labels[nz:], outputs=P.input_labels[nw:], name="K")
     g1b = _bound(sol, "mu", spec.nz_inf, pl.level_factor("inf"))
     g2b = _bound(sol, "nu", spec.nz2, pl.level_factor("2"))
@@ -258,7 +305,7 @@ def _finish(P, pl: _Plant, spec: _Spec, cand, opts: SynthesisOptions,
         conditioning=cand.conditioning, relax_used=cand.relax, rho=cand.rho,
         conditioning_margin=cand.margin, cond_I_minus_XY=cond_xy,
         fastest_controller_pole=float(np.abs(np.linalg.eigvals(Ak)).max(initial=0.0)),
-        verification=ver.summary())
+        verification=ver.summary(), decay_rate=float(opts.decay_rate))
     return Design(K=K, closed_loop=ver.closed_loop, gamma1_bound=g1b, gamma2_bound=g2b,
                   gamma1=ver.gamma1, gamma2=ver.gamma2, status=cand.status, iterations=0,
                   solve_time=0.0, wall_time=0.0, info=info)

@@ -52,7 +52,7 @@ RETRY_TOLERANCES = (1e-6, 1e-5)   # looser Clarabel tolerances tried after a fai
 RETRY_REGULARIZATION = (1e-6,)    # larger static regularization tried after a failed solve
 PROBE_TOL = 1e-5                  # tolerance of the scaling probe (only X, Y, levels are used)
 PROBE_OPTIONS = ("solver_tol", "margin", "static_regularization", "max_iter",
-                 "variable_radius", "strictly_proper")   # the options a probe solve depends on (its cache key)
+                 "variable_radius", "strictly_proper", "decay_rate")   # the options a probe solve depends on (its cache key)
 
 AXIS_RTOL = 1e-9   # |Re s| <= AXIS_RTOL * max|s|: a pole named in a solver failure as undamped
 CAP_RTOL = 1e-6   # relative excess of the gamma1 bound over hinf_max that is accepted
@@ -60,6 +60,14 @@ CAP_RTOL = 1e-6   # relative excess of the gamma1 bound over hinf_max that is ac
 #: (see :func:`paperlib.synthesis.lmis._cap_row`).
 CAP_ROW_WEIGHT = 1.0
 RELAX_LADDER = (1e-2, 3e-2, 1e-1)   # conditioning relaxations tried after a failed verification
+
+#: Decay-rate floor of the engine's fallback, relative to the plant's time scale w0: when
+#: every candidate's closed loop fails verification as unstable or not robustly stable
+#: (a pole on or within round-off of the imaginary axis: the LMI infimum sits at a loop
+#: with a pole on the axis, e.g. COMPleib's ROC8 and ROC9 H2 problems), the design is
+#: repeated with ``decay_rate = DECAY_FLOOR_RTOL * w0``. Measured on ROC8 / ROC9 (H2):
+#: 1e-4 gave +0.06 % / +0.03 % above the reference, 1e-3 gave +0.6 % / +0.3 %.
+DECAY_FLOOR_RTOL = 1e-4
 
 FIXED_X_T0 = 0.2   # chord end t0 of the fixed-X margin, as a fraction of the smallest eig of X
 
@@ -146,6 +154,14 @@ class SynthesisOptions:
     accept_inaccurate : bool
         Accept Clarabel's reduced-accuracy ("optimal_inaccurate") answers. Off by default;
         the design is verified either way.
+    decay_rate : float
+        Closed-loop decay-rate floor sigma [rad/s, in the plant's time unit]: every
+        closed-loop pole gets Re p <= -sigma. The LMIs are solved for the plant shifted to
+        A + sigma I and the controller is shifted back (A_K - sigma I), so the actual loop
+        is the shifted one moved left by sigma; its H-inf norm is at most the shifted loop's
+        (maximum modulus on Re s >= 0) and its H2 norm too (the Gramian inequality gains
+        -2 sigma P), so the bounds hold for it and are verified on it. 0 (the default):
+        no floor, unless the fallback of :data:`DECAY_FLOOR_RTOL` applies.
     strictly_proper : bool
         Restrict the controller to be strictly proper, D_K = 0 (eq. 24 without the direct
         term). In the change of variables D_K = Nh when D22 = 0 (:mod:`.reconstruct`), so
@@ -175,6 +191,7 @@ class SynthesisOptions:
     verify_rtol: float = 1e-3
     accept_inaccurate: bool = False
     strictly_proper: bool = False
+    decay_rate: float = 0.0
 
     def __post_init__(self) -> None:
         _check_positive("solver_tol", self.solver_tol, upper=1.0)
@@ -193,6 +210,7 @@ class SynthesisOptions:
             _check_positive("time_scale", self.time_scale)
         if self.variable_radius is not None:
             _check_positive("variable_radius", self.variable_radius)
+        _check_positive("decay_rate", self.decay_rate, allow_zero=True)
         if self.probe_lyapunov_scale is not None:
             _check_positive("probe_lyapunov_scale", self.probe_lyapunov_scale)
         if not isinstance(self.strictly_proper, (bool, np.bool_)):

@@ -79,6 +79,7 @@ class _Plant:
     zc: float
     scaling: Scaling
     zs: float = 1.0
+    shift: float = 0.0     # A's shift of a decay-rate floor (time-scaled units), see _shifted
 
     @property
     def dims(self) -> tuple[int, int, int, int, int]:
@@ -269,6 +270,17 @@ def _io_scale(ref: np.ndarray, blocks: np.ndarray, axis: int) -> np.ndarray:
     target = target if target > 0 else 1.0
     norms = np.linalg.norm(blocks, axis=axis)
     return np.where(norms > 0, target / np.where(norms > 0, norms, 1.0), 1.0)
+
+
+def _shifted(pl: _Plant, sigma: float) -> _Plant:
+    """The plant with A shifted to A + sigma I (sigma in rad/s, the user's time unit).
+
+    Designing for the shifted plant and moving the controller back (A_K - sigma I) places
+    every closed-loop pole at Re p <= -sigma (option ``decay_rate``).
+    """
+    shift = sigma / pl.w0     # A is in the time-scaled units s' = s / w0
+    return dataclasses.replace(pl, A=pl.A + shift * np.eye(pl.A.shape[0]),
+                               shift=pl.shift + shift)
 
 
 def _with_probe_scaling(pl: _Plant, zs: float, T: np.ndarray | None) -> _Plant:

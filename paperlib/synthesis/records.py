@@ -123,6 +123,11 @@ class SynthesisInfo:
         :meth:`paperlib.norms.Verification.summary` of the returned design.
     attempts : tuple of str
         Candidates tried before the returned one, and why each was rejected.
+    decay_rate : float
+        Closed-loop decay-rate floor sigma [rad/s] the design was computed with (every
+        closed-loop pole has Re p <= -sigma; 0 for none): the option ``decay_rate``, or the
+        engine's fallback after a loop that was not robustly stable
+        (:data:`~paperlib.synthesis.options.DECAY_FLOOR_RTOL`).
     """
 
     scaling: Scaling
@@ -136,6 +141,7 @@ class SynthesisInfo:
     fastest_controller_pole: float
     verification: str
     attempts: tuple[str, ...] = ()
+    decay_rate: float = 0.0
 
 
 @dataclass(frozen=True)
