@@ -2,6 +2,7 @@
 
 Run: python tests/benchmark_library.py [--only NAME[,NAME]] [--max-states N] [--jobs 1|2]
                                        [--kind hinf|h2] [--timeout S] [--record]
+                                       [--option KEY=VALUE ...]
 
 For every problem (plant, kind) with a reference in tests/benchlib/references.json it calls
 paperlib.synthesis.hinfsyn_lmi / h2syn_lmi with default options, re-verifies the returned
@@ -17,6 +18,17 @@ moved, e.g. an infimum of 0 not attained) are run and listed apart; they are not
 fractions, since their reference is only a loose upper bound on the optimum.
 
 --record writes the whole output, with date and commit, to tests/benchlib/last_run.txt.
+--option passes an engine option to every design (a SynthesisOptions field; the value is
+read as a Python literal, e.g. ``--option io_scale=False --option solver_tol=1e-9``), to
+measure how an option moves the whole library.
+
+Measured 2026-12-17 (2 cores, default OpenBLAS): defaults 149 / 156 within 0.5 %, 3 serious
+failures (AC7 H-inf +3.2 %, FS H2 +2.2 %, ROC2 H-inf +14.8 %). Without the input/output and
+exogenous scaling (``io_scale=False``) those three came out at +0.30 %, +1.4 % and +0.34 %,
+but the beam's designs got worse (H-inf bound 0.11541 against 0.11509, mixed (0.6, 0.4)
+index 0.026792 against 0.026457): where the LMI infimum is approached only by growing
+variables, the point where the solver stops depends on the normalisation, and no
+normalisation tried is best everywhere.
 """
 from __future__ import annotations
 
@@ -47,7 +59,7 @@ def _alarm(signum, frame):  # noqa: ARG001
     raise _Timeout()
 
 
-def run_problem(rec: dict, timeout: float | None = None) -> dict:
+def run_problem(rec: dict, timeout: float | None = None, options: dict | None = None) -> dict:
     """Design one problem with the engine; the outcome with independent verification."""
     warnings.simplefilter("ignore")
     from paperlib.errors import SynthesisError
@@ -66,7 +78,7 @@ def run_problem(rec: dict, timeout: float | None = None) -> dict:
         signal.signal(signal.SIGALRM, _alarm)
         signal.alarm(int(timeout))
     try:
-        d = fn(plant.statespace(), plant.ny, plant.nu)
+        d = fn(plant.statespace(), plant.ny, plant.nu, **(options or {}))
     except _Timeout:
         out.update(status="timeout", error=f"timeout after {timeout:.0f} s")
     except SynthesisError as exc:
@@ -94,6 +106,24 @@ def run_problem(rec: dict, timeout: float | None = None) -> dict:
 def _worker(args):
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     return run_problem(*args)
+
+
+def _parse_options(items: list[str]) -> dict:
+    """``["KEY=VALUE", ...]`` -> {KEY: literal VALUE}, each KEY a SynthesisOptions field."""
+    import ast
+    import dataclasses
+
+    from paperlib.synthesis import SynthesisOptions
+    fields = {f.name for f in dataclasses.fields(SynthesisOptions)}
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or key not in fields:
+            raise SystemExit(f"--option {item!r}: expected KEY=VALUE with KEY one of "
+                             f"{', '.join(sorted(fields))}")
+        out[key] = ast.literal_eval(value)
+    SynthesisOptions(**out)     # validated before any design runs
+    return out
 
 
 def _g(x) -> str:
@@ -184,13 +214,16 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=300.0, help="seconds per design")
     ap.add_argument("--record", action="store_true",
                     help="also write the output to tests/benchlib/last_run.txt")
+    ap.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
+                    help="engine option for every design (repeatable)")
     a = ap.parse_args(argv)
+    options = _parse_options(a.option)
     from tests.benchlib import problems
     kinds = (a.kind,) if a.kind else ("hinf", "h2")
     probs = problems(max_states=a.max_states, only=a.only, kinds=kinds)
     jobs = max(1, min(a.jobs, 2))
     t0 = time.perf_counter()
-    work = [(r, a.timeout) for r in probs]
+    work = [(r, a.timeout, options) for r in probs]
     if jobs > 1:
         os.environ["OMP_NUM_THREADS"] = "1"
         os.environ["OPENBLAS_NUM_THREADS"] = "1"

@@ -10,6 +10,22 @@ the controller's bounds, the achieved norms, the closed-loop poles (each pole ma
 nearest unperturbed one, relative to its magnitude) and, for the scaled design (notebook
 06's controller), the step metrics of the nominal beam. Issue #10's goal: < 1e-6 for bounds
 and norms, < 1e-4 for poles, < 1e-3 for step metrics.
+
+Measured 2026-12-17 (3 seeds, 2 cores, default OpenBLAS), far from that goal:
+
+=======  =======  ======  ========  =====  ===============================
+design   optimum  bounds  achieved  poles  step metrics
+=======  =======  ======  ========  =====  ===============================
+hinf     4.3e-4   2.9e-4  3.8e-4    0.18
+h2       2.0e-4   1.2e-4  6.9e-5    0.091
+mixed    9.1e-5   7.0e-4  1.0e-3    0.068
+scaled   7.7e-5   2.5e-3  5.0e-3    0.37   overshoot 0.19, settling 1.2e-3
+=======  =======  ======  ========  =====  ===============================
+
+The optimum moves 1e6 times more than the data: the solver stops where its residuals,
+relative to the iterate's size (trace X ~ 1e4 .. 1e6 in the scaled coordinates), meet its
+tolerance, and along the directions in which the Lyapunov variables grow toward the infimum
+that stopping point is not a smooth function of the data.
 """
 from __future__ import annotations
 
