@@ -34,6 +34,15 @@ returned point ``r'x`` is tiny (|r'x| / objective <= 4e-6), but the point itself
 approached with growing Lyapunov variables, and along that direction ``r'x`` is not
 small. A dual bound is only valid with a bound on ||x|| (then ``-b'z - ||r|| R``).
 
+The last two columns try to turn the dual point into a valid certificate: the least-norm
+correction d that makes A'(z + d) + c = 0 exact. It fails on the beam: z's smallest
+eigenvalue in its PSD blocks is about 1e-12 (the point sits on the boundary of the dual
+cone), the correction is of the size of r (1e-6 .. 2e-5), and z + d leaves the cone by
+2e-7 .. 3e-6 in all six runs (and by 3e-7 .. 9e-7 on the beam's H-inf-alone and H2-alone
+problems, measured the same way). That is what the
+theory predicts when the primal infimum is not attained: the dual then has no interior
+point that a small correction could stay inside of.
+
 The second table needs no second path: scale 0.7, own probe, the same solve stopped earlier
 (``gap_tol`` 2e-8 instead of the default 1e-8). Measured: 80 iterations, primal 0.0262804,
 dual 0.0262804; the default run creeps on for 89 more iterations to a primal of 0.0260367,
@@ -48,6 +57,8 @@ import warnings
 import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -105,6 +116,16 @@ def analysis(cl, nz_inf: int, nz2: int, scale: float) -> tuple[float, float, str
     return value, float(worst), prob.status
 
 
+def _smallest_eig(v: np.ndarray, k: int) -> float:
+    """Smallest eigenvalue of the symmetric k x k matrix stored as Clarabel's scaled svec
+    (upper triangle by columns, off-diagonal entries times sqrt(2))."""
+    M = np.zeros((k, k))
+    iu = [(i, j) for j in range(k) for i in range(j + 1)]
+    for (i, j), val in zip(iu, v):
+        M[i, j] = M[j, i] = val if i == j else val / np.sqrt(2)
+    return float(np.linalg.eigvalsh(M)[0])
+
+
 class RawCapture:
     """The solver data and raw result of every cvxpy solve (instrumentation of this script)."""
 
@@ -118,6 +139,29 @@ class RawCapture:
             self.last = (data, raw)
             return raw
         solving_chain.SolvingChain.solve_via_data = capture
+
+    def repair(self) -> tuple[float, float]:
+        """(smallest eigenvalue of the dual point's PSD blocks before, after a repair).
+
+        The repair is the least-norm correction d with A'(z + d) + c = 0 (equality rows
+        free); if z + d stayed in the dual cone, -b'(z + d) would be a valid lower bound.
+        """
+        data, raw = self.last
+        A, c, z = sp.csc_matrix(data["A"]), data["c"], np.asarray(raw.z)
+        dims = data["dims"]
+        w = np.ones(A.shape[0])
+        w[:dims.zero] = 1e-6          # put the correction on the free (equality) rows
+        y = spla.lsqr((sp.diags(1 / w) @ A).T.tocsr(), -(A.T @ z + c), atol=1e-15,
+                      btol=1e-15, iter_lim=20000)[0]
+        zr = z + y / w
+        off = dims.zero + dims.nonneg + sum(dims.soc)
+        before, after = np.inf, np.inf
+        for k in dims.psd:
+            m = k * (k + 1) // 2
+            before = min(before, _smallest_eig(z[off:off + m], k))
+            after = min(after, _smallest_eig(zr[off:off + m], k))
+            off += m
+        return float(before), float(after)
 
     def residual(self) -> tuple[float, float, float]:
         """(|r'x| / |c'x|, max |r|, max |x|) of the last solve, r = A'z + c."""
@@ -136,7 +180,7 @@ def main() -> None:
     print(f"beam, weights {WEIGHTS}, condition=False; index = 0.6 gamma1^2 + 0.4 gamma2^2")
     print(f"{'scale':>5s} {'probe':>6s} {'primal bound':>13s} {'dual':>13s} {'gap':>9s} "
           f"{'z scale':>8s} {'analysis of K':>13s} {'violation':>9s} {'status':>18s} "
-          f"{'|rx|/obj':>8s} {'max|r|':>8s} {'max|x|':>8s}")
+          f"{'|rx|/obj':>8s} {'max|r|':>8s} {'max|x|':>8s} {'eig z':>9s} {'repaired':>9s}")
     for scale in SCALES:
         for probe in (None, 1.0):
             d = h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, gp.nz2, weights=WEIGHTS,
@@ -145,10 +189,12 @@ def main() -> None:
                               synthesizer=Synthesizer(store=None))
             c = d.info.certificate
             rel, r_max, x_max = capture.residual()   # the optimisation stage's solve
+            eig_z, eig_repaired = capture.repair()
             value, worst, status = analysis(d.closed_loop, nz_inf, gp.nz2, scale)
             print(f"{scale:5g} {'own' if probe is None else 'at 1':>6s} {c.primal:13.8f} "
                   f"{c.dual:13.8f} {c.gap:9.1e} {d.info.scaling.z_scale:8.4g} {value:13.8f} "
-                  f"{worst:9.1e} {status:>18s} {rel:8.1e} {r_max:8.1e} {x_max:8.1e}")
+                  f"{worst:9.1e} {status:>18s} {rel:8.1e} {r_max:8.1e} {x_max:8.1e} "
+                  f"{eig_z:9.1e} {eig_repaired:9.1e}")
     print("\nscale 0.7, own probe, the same solve stopped at two gap tolerances:")
     print(f"{'gap_tol':>8s} {'iterations':>10s} {'primal bound':>13s} {'dual':>13s}")
     for gap_tol in (2e-8, None):
