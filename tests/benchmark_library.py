@@ -24,8 +24,8 @@ measure how an option moves the whole library.
 
 Measured 2026-12-17 (2 cores, default OpenBLAS): defaults 149 / 156 within 0.5 %, 3 serious
 failures (AC7 H-inf +3.2 %, FS H2 +2.2 %, ROC2 H-inf +14.8 %). Without the input/output and
-exogenous scaling (``io_scale=False``) those three came out at +0.30 %, +1.4 % and +0.34 %,
-but the library as a whole got worse (134 / 156 = 85.9 % within 0.5 %, 1 serious failure)
+exogenous scaling (``io_scale=False``) those three came out at +0.30 %, +2.4 % and +0.34 %,
+but the library as a whole got worse (134 / 156 = 85.9 % within 0.5 %, FS H2 still serious)
 and so did the beam's designs (H-inf bound 0.11541 against 0.11509, mixed (0.6, 0.4)
 index 0.026792 against 0.026457): where the LMI infimum is approached only by growing
 variables, the point where the solver stops depends on the normalisation, and no
