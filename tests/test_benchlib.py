@@ -170,5 +170,6 @@ def test_loop_with_a_pole_on_the_axis_is_redesigned_with_a_decay_floor(name):
         d = h2syn_lmi(plant.statespace(), plant.ny, plant.nu)
     sigma = DECAY_FLOOR_RTOL * d.info.scaling.time_scale
     assert d.info.decay_rate == pytest.approx(sigma, rel=1e-12)
+    assert d.info.attempts[0].startswith("without a decay-rate floor")
     assert np.linalg.eigvals(d.closed_loop.A).real.max() <= -sigma
     assert abs(d.gamma2 / rec["reference"] - 1) <= 0.005

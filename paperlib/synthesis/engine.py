@@ -125,15 +125,30 @@ class Synthesizer:
         except VerificationError as exc:
             if exc.status not in DECAY_FALLBACK_STATUSES:
                 raise
-            sigma = DECAY_FLOOR_RTOL * pl.w0
-            try:
-                return self._stages(P, nmeas, ncon, _shifted(pl, sigma), spec,
-                                    dataclasses.replace(opts, decay_rate=sigma), t_start)
-            except SynthesisError as retry:
-                raise VerificationError(
-                    f"{exc.message}; the retry with a closed-loop decay-rate floor of "
-                    f"{sigma:.3g} rad/s failed too ({type(retry).__name__}: {retry.status})",
-                    status=exc.status) from retry
+            return self._with_decay_floor(P, nmeas, ncon, pl, spec, opts, t_start, exc)
+
+    def _with_decay_floor(self, P: ct.StateSpace, nmeas: int, ncon: int, pl: _Plant,
+                          spec: _Spec, opts: SynthesisOptions, t_start: float,
+                          first: VerificationError) -> Design:
+        """The design repeated with the fallback's decay-rate floor after ``first`` failed.
+
+        Raises
+        ------
+        VerificationError
+            With ``first``'s status, if the repeated design fails too (both causes named).
+        """
+        sigma = DECAY_FLOOR_RTOL * pl.w0
+        try:
+            design = self._stages(P, nmeas, ncon, _shifted(pl, sigma), spec,
+                                  dataclasses.replace(opts, decay_rate=sigma), t_start)
+        except SynthesisError as retry:
+            raise VerificationError(
+                f"{first.message}; the retry with a closed-loop decay-rate floor of "
+                f"{sigma:.3g} rad/s failed too ({type(retry).__name__}: {retry.status})",
+                status=first.status) from retry
+        note = f"without a decay-rate floor: {first.status} (the last candidate's verification)"
+        info = dataclasses.replace(design.info, attempts=(note,) + design.info.attempts)
+        return dataclasses.replace(design, info=info)
 
     def _stages(self, P: ct.StateSpace, nmeas: int, ncon: int, pl: _Plant, spec: _Spec,
                 opts: SynthesisOptions, t_start: float) -> Design:
