@@ -1,6 +1,8 @@
 """How much a 1e-10 relative perturbation of the plant data moves the beam designs (not a test).
 
-Run: ``.venv/bin/python tests/benchmark_perturbation.py [seeds]`` (default 10 seeds).
+Run: ``.venv/bin/python tests/benchmark_perturbation.py [seeds [decay_rate]]`` (default 10
+seeds; ``decay_rate`` in rad/s, default 0, is the engine's decay-rate floor for the mixed and
+scaled designs, see ``benchmark_drift.py``).
 
 Every nonzero entry of A, B, C, D of the generalized plant is multiplied by
 ``1 + 1e-10 * N(0, 1)`` (seeded). For each design of notebooks 03-06 (H-inf alone, H2 alone,
@@ -52,17 +54,18 @@ def perturbed(P: ct.StateSpace, seed: int) -> ct.StateSpace:
     return ct.ss(*mats, inputs=P.input_labels, outputs=P.output_labels)
 
 
-def designs(gp):
+def designs(gp, decay_rate: float = 0.0):
     """name -> (plant attribute of the GeneralizedPlant, design function of that plant)."""
     kw = dict(h2_strictly_proper=gp.h2_strictly_proper)
+    kw_mixed = dict(kw, decay_rate=decay_rate)
     return {
         "hinf": ("P_hinf", lambda P: hinfsyn_lmi(P, gp.nmeas, gp.ncon)),
         "h2": ("P_h2", lambda P: h2syn_lmi(P, gp.nmeas, gp.ncon, **kw)),
         "mixed": ("P", lambda P: h2hinfsyn_lmi(P, gp.nmeas, gp.ncon, gp.nz2,
-                                               weights=(0.6, 0.4), **kw)),
+                                               weights=(0.6, 0.4), **kw_mixed)),
         "scaled": ("P", lambda P: h2hinfsyn_lmi(P, gp.nmeas, gp.ncon, gp.nz2,
                                                 weights=(0.6, 0.4), lyapunov_scale=0.8,
-                                                probe_lyapunov_scale=1.0, **kw)),
+                                                probe_lyapunov_scale=1.0, **kw_mixed)),
     }
 
 
@@ -93,9 +96,11 @@ def pole_change(p0: np.ndarray, p: np.ndarray) -> float:
 def main() -> None:
     warnings.simplefilter("ignore")
     seeds = int(sys.argv[1]) if len(sys.argv) > 1 else 10
+    decay_rate = float(sys.argv[2]) if len(sys.argv) > 2 else 0.0
     gp = generalized_plant(Reading())
-    print(f"perturbation: relative {RTOL:g} on every entry of A, B, C, D; {seeds} seeds")
-    for name, (attr, design) in designs(gp).items():
+    print(f"perturbation: relative {RTOL:g} on every entry of A, B, C, D; {seeds} seeds; "
+          f"decay-rate floor of the mixed and scaled designs {decay_rate:g} rad/s")
+    for name, (attr, design) in designs(gp, decay_rate).items():
         P = getattr(gp, attr)
         base = design(P)
         f0 = features(base, gp)
