@@ -65,8 +65,9 @@ RELAX_LADDER = (1e-2, 3e-2, 1e-1)   # conditioning relaxations tried after a fai
 #: every candidate's closed loop fails verification as unstable or not robustly stable
 #: (a pole on or within round-off of the imaginary axis: the LMI infimum sits at a loop
 #: with a pole on the axis, e.g. COMPleib's ROC8 and ROC9 H2 problems), the design is
-#: repeated with ``decay_rate = DECAY_FLOOR_RTOL * w0``. Measured on ROC8 / ROC9 (H2):
-#: 1e-4 gave +0.06 % / +0.03 % above the reference, 1e-3 gave +0.6 % / +0.3 %.
+#: repeated with ``decay_rate = DECAY_FLOOR_RTOL * w0``. Measured on ROC8 / ROC9 (H2), LMI
+#: optimum (``condition=False``): 1e-4 gave +0.06 % / +0.03 % above the reference, 1e-3
+#: gave +0.6 % / +0.3 %; with the default conditioning stage, 1e-4 gives +0.18 % / +0.17 %.
 DECAY_FLOOR_RTOL = 1e-4
 
 FIXED_X_T0 = 0.2   # chord end t0 of the fixed-X margin, as a fraction of the smallest eig of X
