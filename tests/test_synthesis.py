@@ -721,3 +721,20 @@ def test_decay_rate_floor_moves_every_pole_left_and_costs_performance(kind):
 def test_decay_rate_is_validated():
     with pytest.raises(ValueError, match="decay_rate"):
         hinfsyn_lmi(SGC_HINF, 1, 1, decay_rate=-1.0)
+
+
+@pytest.mark.parametrize("k", [1e-3, 1e3])
+def test_decay_rate_is_in_the_plants_time_unit(k):
+    """The same plant in another time unit, P(s / k) = (k A, k B, C, D), with the floor k sigma
+    is the same problem: the H-inf level is unchanged and every closed-loop pole scales by k
+    (the shift is applied as sigma / w0 in the time-scaled LMIs). A floor in the wrong unit
+    would change the level by orders of magnitude (42.35 at sigma = 2, 9.52 without); the
+    solver's stopping point moved it by 1.1e-4 between the three time units (measured)."""
+    sigma = 2.0
+    P = SGC_HINF
+    Pk = ct.ss(k * np.asarray(P.A), k * np.asarray(P.B), P.C, P.D)
+    d, dk = hinfsyn_lmi(P, 1, 1, decay_rate=sigma), hinfsyn_lmi(Pk, 1, 1, decay_rate=k * sigma)
+    assert dk.gamma1_bound == pytest.approx(d.gamma1_bound, rel=1e-3)
+    # the conditioning stage picks another point of the relaxed set (measured 0.7 % apart)
+    assert dk.gamma1 == pytest.approx(d.gamma1, rel=1e-2)
+    assert np.linalg.eigvals(dk.closed_loop.A).real.max() <= -k * sigma
