@@ -28,6 +28,13 @@ Measured 2026-12-17 (2 cores, default OpenBLAS):
   the stops (1 % without); but it is 1.4 % higher than without the floor (0.026403 against
   0.026027) and the fastest controller pole still grows (2.3e3 -> 9.9e4 rad/s).
 
+A second table asks whether the scaled-Lyapunov gain survives the floor: the index (LMI
+optimum, probe at alpha = 1 as in the alpha search) at alpha = 1, 0.8, 0.7, 0.5 for floors
+0, 2e-3 and 5e-3 rad/s. Measured: the reduction at alpha = 0.8 is 1.48 %, 1.44 % and 1.34 %
+(alpha = 0.7: 1.49, 1.42, 1.20 %); the floor raises every index (alpha = 1 by 0.31 % and
+0.94 %) and the slowest closed-loop pole follows it (alpha = 1: 0.0045, 0.0060, 0.0100 rad/s).
+So the scaled-Lyapunov gain is not an artefact of the slow pair drifting toward the origin.
+
 Remedies tried while measuring this, none adopted (the code is not in the repository): a
 bound trace(X) + trace(Y) <= R in the scaled coordinates (optima at R = 3e4, 1e5, 3e5 not
 even convex in R, so the solver's answers were off by >= 1e-3 while reporting a gap of
@@ -81,6 +88,26 @@ def main() -> None:
                   f"{d.iterations:5d} {'  '.join(f'{p:9.3g}' for p in pk):>34s} "
                   f"{d.info.cond_I_minus_XY:10.2g} {'  '.join(f'{p:8.4g}' for p in cl):>28s}",
                   flush=True)
+    alpha_table(gp)
+
+
+def alpha_table(gp) -> None:
+    """Index at alpha = 1, 0.8, 0.7, 0.5 under decay-rate floors 0, 2e-3, 5e-3 rad/s."""
+    print("\nindex (0.6 gamma1^2 + 0.4 gamma2^2, LMI optimum, probe at alpha = 1) and its "
+          "reduction against alpha = 1")
+    for sigma in (0.0, 2e-3, 5e-3):
+        cells, base = [], None
+        for alpha in (1.0, 0.8, 0.7, 0.5):
+            d = h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, gp.nz2, weights=(0.6, 0.4),
+                              lyapunov_scale=alpha, probe_lyapunov_scale=1.0,
+                              h2_strictly_proper=gp.h2_strictly_proper, condition=False,
+                              decay_rate=sigma, synthesizer=Synthesizer(store=None))
+            index = d.info.certificate.primal
+            base = index if base is None else base
+            slow = np.sort(np.abs(np.linalg.eigvals(d.closed_loop.A)))[0]
+            cells.append(f"alpha {alpha:g}: {index:.6f} ({100 * (1 - index / base):+.2f} %, "
+                         f"slowest pole {slow:.4f})")
+        print(f"floor {sigma:g} rad/s: " + "; ".join(cells), flush=True)
 
 
 if __name__ == "__main__":
