@@ -109,7 +109,7 @@ class Synthesizer:
                  opts: SynthesisOptions, from_tf: bool) -> Design:
         """Every stage of :meth:`design` (no store), with the decay-rate fallback.
 
-        If every candidate's loop fails verification as unstable or not robustly stable
+        If the last candidate's loop fails verification as unstable or not robustly stable
         (:data:`DECAY_FALLBACK_STATUSES`: the LMI infimum sits at a loop with a pole on the
         imaginary axis), the design is repeated once with a decay-rate floor of
         :data:`~paperlib.synthesis.options.DECAY_FLOOR_RTOL` times the plant's time scale;
@@ -171,7 +171,8 @@ class Synthesizer:
         except SolverError as exc:
             if spec.mu_max is not None:
                 self._check_cap_feasible(P, nmeas, ncon, spec, opts)
-            raise SolverError(f"{exc.message}{_axis_hint(pl.A - pl.shift * np.eye(pl.A.shape[0]), pl.w0)}",
+            unshifted = pl.A - pl.shift * np.eye(pl.A.shape[0])   # the plant's own poles
+            raise SolverError(f"{exc.message}{_axis_hint(unshifted, pl.w0)}",
                               status=exc.status) from exc
         certificate = _certificate(att.result, spec, att.tol, values["objective_unit"])
         iters, t_solve = att.iterations + it0, att.solve_time + ts0

@@ -62,7 +62,7 @@ CAP_ROW_WEIGHT = 1.0
 RELAX_LADDER = (1e-2, 3e-2, 1e-1)   # conditioning relaxations tried after a failed verification
 
 #: Decay-rate floor of the engine's fallback, relative to the plant's time scale w0: when
-#: every candidate's closed loop fails verification as unstable or not robustly stable
+#: the last candidate's closed loop fails verification as unstable or not robustly stable
 #: (a pole on or within round-off of the imaginary axis: the LMI infimum sits at a loop
 #: with a pole on the axis, e.g. COMPleib's ROC8 and ROC9 H2 problems), the design is
 #: repeated with ``decay_rate = DECAY_FLOOR_RTOL * w0``. Measured on ROC8 / ROC9 (H2), LMI

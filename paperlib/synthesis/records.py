@@ -74,10 +74,10 @@ class Certificate:
         gap_tol 2e-8 (80 iterations) lay 0.9 % above the primal the default solve reached
         89 iterations later (``tests/benchmark_path_dependence.py``). On COMPleib's AC7
         (H-inf) the dual, as a level gamma, lay 3.4 % above a verified SLICOT controller's.
-        Repairing the dual point (the least-norm correction to exact dual feasibility) does not help: the
-        point sits on the boundary of the dual cone (smallest eigenvalue ~1e-12) and the
-        correction (~1e-6) leaves the cone, as expected when the primal infimum is not
-        attained (no interior dual point exists). So it is the solver's claim, not a
+        Repairing the dual point (the least-norm correction to exact dual feasibility) does
+        not help: the point sits on the boundary of the dual cone (smallest eigenvalue
+        ~1e-12) and the correction (~1e-6) leaves the cone, as expected when the primal
+        infimum is not attained (no interior dual point exists). So it is the solver's claim, not a
         rigorous certificate; ``gap`` says where the solver stopped, not how far the
         optimum is.
     gap : float
