@@ -738,3 +738,23 @@ def test_decay_rate_is_in_the_plants_time_unit(k):
     # the conditioning stage picks another point of the relaxed set (measured 0.7 % apart)
     assert dk.gamma1 == pytest.approx(d.gamma1, rel=1e-2)
     assert np.linalg.eigvals(dk.closed_loop.A).real.max() <= -k * sigma
+
+
+def test_unattainable_decay_rate_is_refused_before_any_solve(monkeypatch):
+    """A mode that u cannot move (here at s = -1) bounds the decay rate: decay_rate = 2 is
+    refused with an error naming the parameter, before any solve; 0.5 designs."""
+    A = np.diag([-1.0, 1.0])
+    B = np.array([[1.0, 0.0], [1.0, 1.0]])        # w reaches both modes, u only the second
+    C = np.array([[1.0, 1.0], [1.0, 1.0], [1.0, 1.0]])
+    D = np.array([[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
+    P = ct.ss(A, B, C, D)
+    d = hinfsyn_lmi(P, 1, 1, decay_rate=0.5)
+    assert np.linalg.eigvals(d.closed_loop.A).real.max() <= -0.5
+
+    def no_solve(*args, **kwargs):
+        raise AssertionError("a solve was attempted")
+
+    monkeypatch.setattr(lmis._Problem, "solve", no_solve)
+    with pytest.raises(NotStabilizableError, match="decay_rate = 2 rad/s cannot be met") as err:
+        hinfsyn_lmi(P, 1, 1, decay_rate=2.0)
+    assert err.value.status == "decay_rate_unattainable"

@@ -21,7 +21,8 @@ from .conditioning import _candidates
 from .lmis import _base_structure, _FixedXProblem, _nh_zero, _Problem, _Structure, _values
 from .options import (AXIS_RTOL, CAP_RTOL, DECAY_FLOOR_RTOL, MIN_WEIGHT,
                       SynthesisOptions)
-from .preprocess import _as_statespace, _Plant, _prepare, _shifted, _Spec
+from .preprocess import (_as_statespace, _check_stabilizable, _Plant, _prepare, _shifted,
+                         _Spec)
 from .reconstruct import _exact_d2_zero, _reconstruct, _unscale_controller
 from .records import Certificate, Design, SynthesisInfo
 from .scaling import _scaled_by_probe
@@ -118,8 +119,8 @@ class Synthesizer:
         t_start = time.perf_counter()
         pl = _prepared(P, nmeas, ncon, spec, opts, from_tf)
         if opts.decay_rate > 0:
-            return self._stages(P, nmeas, ncon, _shifted(pl, opts.decay_rate), spec, opts,
-                                t_start)
+            return self._stages(P, nmeas, ncon, _attainable_shift(pl, opts.decay_rate), spec,
+                                opts, t_start)
         try:
             return self._stages(P, nmeas, ncon, pl, spec, opts, t_start)
         except VerificationError as exc:
@@ -257,6 +258,27 @@ def _prepared(P: ct.StateSpace, nmeas: int, ncon: int, spec: _Spec, opts: Synthe
             f"its minimal realization ({P.nstates} states) keeps near-cancelling copies "
             f"of its poles that fail the test; pass a StateSpace realization instead",
             status="transfer_function_realization") from exc
+
+
+def _attainable_shift(pl: _Plant, sigma: float) -> _Plant:
+    """:func:`~paperlib.synthesis.preprocess._shifted`, after checking that no mode that u
+    cannot move or y cannot see lies at Re s > -sigma (the floor is then unattainable).
+
+    Raises
+    ------
+    NotStabilizableError
+        Naming ``decay_rate`` and the mode (status "decay_rate_unattainable").
+    """
+    n = pl.A.shape[0]
+    try:   # in the user's time unit: pl.A is A / w0 before the probe
+        _check_stabilizable(pl.w0 * pl.A + sigma * np.eye(n), pl.B2, pl.C2)
+    except NotStabilizableError as exc:
+        raise NotStabilizableError(
+            f"decay_rate = {sigma:g} rad/s cannot be met: {exc.message} of A + decay_rate I "
+            "(the plant's mode at s minus decay_rate); allowed: a decay rate below the decay "
+            "of every mode that u cannot move or y cannot see",
+            status="decay_rate_unattainable") from exc
+    return _shifted(pl, sigma)
 
 
 def _axis_hint(A: np.ndarray, w0: float) -> str:
