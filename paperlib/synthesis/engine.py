@@ -172,7 +172,8 @@ class Synthesizer:
         except SolverError as exc:
             if spec.mu_max is not None:
                 self._check_cap_feasible(P, nmeas, ncon, spec, opts)
-            unshifted = pl.A - pl.shift * np.eye(pl.A.shape[0])   # the plant's own poles
+            # the plant's own poles: A without the decay-rate shift (time-scaled units)
+            unshifted = pl.A - opts.decay_rate / pl.w0 * np.eye(pl.A.shape[0])
             raise SolverError(f"{exc.message}{_axis_hint(unshifted, pl.w0)}",
                               status=exc.status) from exc
         certificate = _certificate(att.result, spec, att.tol, values["objective_unit"])

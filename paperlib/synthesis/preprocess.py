@@ -79,7 +79,6 @@ class _Plant:
     zc: float
     scaling: Scaling
     zs: float = 1.0
-    shift: float = 0.0     # A's shift of a decay-rate floor (time-scaled units), see _shifted
 
     @property
     def dims(self) -> tuple[int, int, int, int, int]:
@@ -279,8 +278,7 @@ def _shifted(pl: _Plant, sigma: float) -> _Plant:
     every closed-loop pole at Re p <= -sigma (option ``decay_rate``).
     """
     shift = sigma / pl.w0     # A is in the time-scaled units s' = s / w0
-    return dataclasses.replace(pl, A=pl.A + shift * np.eye(pl.A.shape[0]),
-                               shift=pl.shift + shift)
+    return dataclasses.replace(pl, A=pl.A + shift * np.eye(pl.A.shape[0]))
 
 
 def _with_probe_scaling(pl: _Plant, zs: float, T: np.ndarray | None) -> _Plant:
