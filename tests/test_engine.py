@@ -199,12 +199,15 @@ def test_undamped_plant_error_names_the_poles():
 def test_uncapped_lmis_are_never_called_infeasible():
     """Without a cap the level is free, so the LMIs of a stabilizable plant are feasible.
     COMPleib's FS (H-inf optimum about 7.8e4, D21 = 0) was declared infeasible by Clarabel
-    in 10 iterations under every normalisation; the probe now retries with z scaled down
-    and the design is within 0.1 % of the verified SLICOT reference 77918.6."""
+    in 10 iterations under every normalisation; the probe now retries with z scaled down.
+    The optimum is within 0.1 % of the verified SLICOT reference 77918.6, and the controller
+    within that plus the conditioning stage's relaxation (gamma^2 may rise by ``relax`` =
+    0.2 %, gamma by 0.1 %; measured +0.12 % with the stage solved to 1e-9)."""
     from tests import benchlib
     plant = benchlib.load_plants()["FS"]
     d = hinfsyn_lmi(plant.statespace(), plant.ny, plant.nu)
-    assert d.gamma1 == pytest.approx(77918.6, rel=1e-3)
+    assert np.sqrt(d.info.certificate.primal) == pytest.approx(77918.6, rel=1e-3)
+    assert d.gamma1 == pytest.approx(77918.6, rel=1e-3 + d.info.relax_used / 2)
 
 
 def test_retry_ladder_skips_a_regularization_above_its_tolerance():

@@ -35,7 +35,8 @@ class _Candidate:
 def _candidates(owner, sol, status, base, values, optimum, opts, tol_used, attempts):
     """Points to reconstruct, best first.
 
-    First the fixed-X conditioning stage (:func:`_fixed_x_candidate`), where it applies.
+    First the fixed-X conditioning stage (:func:`_fixed_x_candidate`), where it applies and
+    ``opts.condition_fixed_x`` asks for it (off by default).
     Then the stage over X and Y (maximise t with [[Y, I], [I, X]] >= t I, trace(X),
     trace(Y) <= rho, objective <= (1 + relax) * optimum) is tried for relax = ``opts.relax``
     with rho = each factor of ``opts.rho_factors`` times the larger trace of X and Y at the

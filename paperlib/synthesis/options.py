@@ -91,29 +91,31 @@ class SynthesisOptions:
         (0.002 = 0.2 %; the H-inf level then rises by at most about 0.1 %).
     condition : bool
         Run the conditioning stage (bounded X, Y, maximal margin of [[Y, I], [I, X]]); with an
-        H2 channel its fixed-X form first (``condition_fixed_x``).
+        H2 channel and ``condition_fixed_x``, its fixed-X form first.
     condition_tol : float
-        Solver tolerance of the conditioning stage (it only needs a well-centred feasible
-        point; at 1e-8 it crept for 140-200 iterations on the beam, at 1e-6 it took ~25).
+        Solver tolerance of the conditioning stage. The controller is rebuilt from this
+        stage's point, so where the solver stops here is where the controller is: with 1e-6
+        and ``condition_gap_tol`` 1e-2 (the defaults until 2026-12) the point was a loose
+        centring step, and a 1e-10 relative perturbation of the beam's data moved the mixed
+        (0.6, 0.4) design's bounds by 2.6e-3, its achieved norms by 7.9e-4 and notebook 06's
+        overshoot by 19 % (decay-rate floor 5e-3 rad/s, 3 seeds,
+        ``tests/benchmark_perturbation.py``). Solved to 1e-9 / 1e-8 the same perturbation
+        moves them by 2.2e-5 and 2.9e-5, the overshoot by 2.5e-3: the remaining spread is
+        the optimum's own (3.4e-5), which the relaxed row passes on. Cost, measured on the
+        same designs: 2.1 s instead of 1.7 s per mixed design; the benchmark library keeps
+        149 / 156 within 0.5 % (170 s instead of 130 s wall on 2 workers).
     condition_gap_tol : float
         Duality-gap tolerance (absolute and relative, Clarabel stops at the first met) of
-        the conditioning stage, whose objective is the margin t, while feasibility is still
-        solved to ``condition_tol``. Measured on the beam (9 designs): 17-26 iterations
-        instead of 25-51, bounds changed by less than the 0.2 % relaxation, every design
-        verified. The stage is a centring step, not an exact maximisation: on the beam t is
-        about 0.03 while Clarabel's feasibility test allows residuals of about
-        ``condition_tol`` times trace(X) ~ 1e-2, and other solver settings (chordal
-        decomposition without merging) returned points with t up to 0.13 in the same
-        relaxed set. The returned t (``conditioning_margin``) was measured 4-9 % below the
-        smallest eigenvalue of [[Y, I], [I, X]] at the returned point.
+        the conditioning stage, whose objective is the margin t. See ``condition_tol``.
     condition_fixed_x : bool
         With an H2 channel, try the conditioning stage with X (and Nh) fixed at the optimum
         first (:class:`_FixedXProblem`: Y, Mh, Lh and the levels move, an n x n margin cone,
         trace(Y) <= the first rho factor times its value at the optimum); if it gives no
         verified design, the stage over X and Y together follows. Kh-eliminated structures
-        only (H2 alone, mixed with lyapunov_scale >= 1). Without an H2 channel the margin
-        already shares the cone of [[Y, I], [I, X]] > 0, so there is no cone to save; on the
-        beam's H-inf design the fixed-X margin was 0.0023 against 0.011.
+        only (H2 alone, mixed with lyapunov_scale >= 1). Off by default: it fixes X where the
+        optimisation stopped, which is not a function of the problem (the optimum has no
+        minimizer on the beam, ``tests/benchmark_drift.py``), and at the default
+        conditioning tolerances Clarabel failed on it for the beam's mixed design.
     rho_factors : tuple of float
         Conditioning stage bounds ``trace(X), trace(Y) <= rho`` with rho = factor times the
         larger trace of X and Y at the optimum (so the optimum itself satisfies the first
@@ -177,9 +179,9 @@ class SynthesisOptions:
     margin: float | None = None
     relax: float = 2e-3
     condition: bool = True
-    condition_tol: float = 1e-6
-    condition_gap_tol: float = 1e-2
-    condition_fixed_x: bool = True
+    condition_tol: float = 1e-9
+    condition_gap_tol: float = 1e-8
+    condition_fixed_x: bool = False
     rho_factors: tuple[float, ...] = (2.0, 1e2, 1e4)
     minreal: bool = True
     balance: bool = False
