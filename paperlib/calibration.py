@@ -413,11 +413,12 @@ def with_scales(base: Reading, scales: Mapping[str, float]) -> Reading:
 
 def design_setup(reading: Reading) -> tuple[Any, dict[str, Any]]:
     """The generalized plant of ``reading`` and the keyword arguments of its mixed and
-    scaled-Lyapunov designs (:data:`FIT_OPTIONS`, H2 convention, channel columns, D_k)."""
+    scaled-Lyapunov designs (:data:`FIT_OPTIONS`, H2 convention, channel columns, D_k,
+    decay-rate floor)."""
     gp = generalized_plant(reading)
     w_inf, w2 = gp.channel_columns
     kw = dict(FIT_OPTIONS, h2_strictly_proper=gp.h2_strictly_proper, w_inf=w_inf, w2=w2,
-              strictly_proper=reading.dk_zero(has_h2=True))
+              strictly_proper=reading.dk_zero(has_h2=True), decay_rate=gp.decay_rate)
     return gp, kw
 
 

@@ -180,6 +180,15 @@ LEDGER: tuple[Assumption, ...] = (
                "Eq. (22) and the text after eq. (24) ('H-inf robust stability from w to z_1 "
                "and the H2 performance from w to z_2') share w; 'separate' takes eq. (19)-(21) "
                "literally: the H-inf channel from w_in (and d_out), the H2 channel from n."),
+    Assumption("decay_rate", "Not in the paper (sec. 6 asks for 'fast and oscillation free "
+               "tip tracking' and states no pole region)", "float in [0, 0.01) rad/s",
+               "0.005",
+               "Ours, a regularization: every closed-loop pole Re s <= -decay_rate. Without "
+               "it the LMI infimum is approached by loops whose slow closed-loop pair drifts "
+               "toward the origin as the solver goes on, so the design is where the solver "
+               "stopped (tests/benchmark_drift.py) and differs between machines. Half of "
+               "W_s's pole 0.01, which no controller moves (the allowed range ends there); "
+               "a time constant of 200 s, invisible in the paper's 5 s responses."),
 )
 
 
@@ -271,6 +280,12 @@ class Reading:
         say: the H-inf channel by w_in (and d_out if present), the H2 channel by n
         (:meth:`GeneralizedPlant.channel_columns`). "separate" needs both w_in and n in
         ``inputs``.
+    decay_rate : float
+        Closed-loop decay-rate floor of every design [rad/s], in [0, 0.01): all closed-loop
+        poles satisfy Re s <= -decay_rate (the engine's option of that name). Not in the
+        paper: a regularization that makes the designs a function of the problem (see the
+        :data:`LEDGER` row). Below W_s's pole (``paperlib.weights.W_S_POLE``), a mode of
+        the weight that no controller moves. Default 0.005.
 
     Raises
     ------
@@ -294,6 +309,7 @@ class Reading:
     sigma_n: float = 1.0
     controller_feedthrough: str = "free"
     channel_inputs: str = "shared"
+    decay_rate: float = 0.005
 
     def __post_init__(self) -> None:
         put = functools.partial(object.__setattr__, self)
@@ -324,6 +340,10 @@ class Reading:
         for name in ("W_s_gain", "W_T_gain", "W_u_gain", "sigma_n"):
             put(name, _real(name, getattr(self, name), "a finite real number > 0",
                             lambda v: v > 0.0))
+        put("decay_rate", _real("decay_rate", self.decay_rate,
+                                f"a real number in [0, {wts.W_S_POLE:g}) [rad/s] (below W_s's "
+                                "pole, which no controller moves)",
+                                lambda v: 0.0 <= v < wts.W_S_POLE))
         if self.channel_inputs == "separate" and not {"w_in", "n"} <= set(self.inputs):
             raise _bad("channel_inputs", self.channel_inputs,
                        "'shared' unless inputs contain both 'w_in' (H-inf channel, eq. 19-20) "
@@ -488,6 +508,11 @@ class GeneralizedPlant:
     nz_inf = 3
     nz2 = 2
     ncon = 1
+
+    @property
+    def decay_rate(self) -> float:
+        """The reading's closed-loop decay-rate floor [rad/s], passed to every design."""
+        return self.reading.decay_rate
 
     @property
     def nmeas(self) -> int:

@@ -163,8 +163,10 @@ def evaluate_reading(reading: Reading, options: syn.SynthesisOptions | Mapping |
     achieved: dict[str, float | None] = {}
     errors: dict[str, str] = {}
     for design in which:
-        # D_k = 0 where the reading says so (Reading.controller_feedthrough)
-        dk = dict(opts, strictly_proper=reading.dk_zero(has_h2=design != "hinf_alone"))
+        # D_k = 0 where the reading says so (Reading.controller_feedthrough), and the
+        # reading's decay-rate floor (both are the problem's, so they override ``options``)
+        dk = dict(opts, strictly_proper=reading.dk_zero(has_h2=design != "hinf_alone"),
+                  decay_rate=gp.decay_rate)
         try:
             if design == "hinf_alone":
                 d = syn.hinfsyn_lmi(gp.channel_plant("P_hinf"), gp.nmeas, gp.ncon, **dk)

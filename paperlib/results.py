@@ -15,9 +15,10 @@ overwritten, and written with sorted keys.
 that its measured spread between numerical environments supports (:data:`SPREAD`,
 :func:`digits`): the last stored digit is at least ten times the spread. The spread is
 measured by ``tests/benchmark_spread.py`` (default environment against OpenBLAS's Prescott
-kernel with numpy's SIMD dispatch reduced to its baseline and one thread). Until the engine
-converges to a well-determined optimum, some quantities keep only one or two digits; that is
-the honest precision of this engine, not a formatting choice.
+kernel with numpy's SIMD dispatch reduced to its baseline and one thread) and by
+``tests/benchmark_perturbation.py``. The H-inf optimum alone keeps two digits (it is not
+attained: the solver's stopping point moves it); that is the honest precision of this
+engine, not a formatting choice.
 """
 from __future__ import annotations
 
@@ -38,27 +39,31 @@ from .reference import get
 RESULTS_NAME = "results.json"
 
 #: Largest relative spread of each recorded quantity (over its bound and achieved value),
-#: measured on the engine of the synthesis subpackage by two benchmarks, the larger kept:
-#: ``tests/benchmark_spread.py`` under the default OpenBLAS kernel (AVX-512) against
+#: measured on the engine of the synthesis subpackage, with the default reading's decay-rate
+#: floor, by two benchmarks, the larger kept (2026-12-17):
+#: ``tests/benchmark_spread.py`` under the default OpenBLAS kernel against
 #: OPENBLAS_CORETYPE=Prescott with numpy's SIMD dispatch at its baseline and one thread
-#: (hinf 3.9e-4, h2 1.6e-5, mixed 2.2e-5 / 3.3e-5 / 1.3e-5, scaled 1.8e-5 / 5.9e-5 / 7.4e-5),
+#: (hinf 3.0e-5, h2 4.4e-6, mixed 1.7e-5 / 2.5e-5 / 3.0e-5, scaled 4.6e-6 / 2.3e-5 / 2.2e-5),
 #: and ``tests/benchmark_perturbation.py`` (plant data times 1 + 1e-10 N(0, 1), 10 seeds:
-#: hinf 5.2e-4, h2 4.7e-4, mixed 7.2e-4, scaled 4.4e-3; an index moves by at most twice its
-#: levels). The optima are not attained on the beam, so where the solver stops moves with
-#: round-off. scaled.alpha is a grid value (step 0.1).
+#: hinf 2.2e-4, h2 6.3e-6; the mixed and scaled designs as recorded, without the
+#: conditioning stage: levels 3.0e-5 and 2.3e-5, indices 3.9e-5 and 3.0e-5). The H-inf
+#: optimum is not attained (a controller pole escapes as the solver goes on), so it keeps
+#: the largest spread. Before the floor and the tight conditioning stage these were 5e-4 to
+#: 4.4e-3. scaled.alpha is a grid value (step 0.1).
 SPREAD: dict[str, float] = {
-    "hinf_alone.gamma1": 5.2e-4,
-    "h2_alone.gamma2": 4.7e-4,
-    "mixed.gamma1": 7.2e-4,
-    "mixed.gamma2": 7.2e-4,
-    "mixed.index": 1.4e-3,
+    "hinf_alone.gamma1": 2.2e-4,
+    "h2_alone.gamma2": 6.3e-6,
+    "mixed.gamma1": 3.0e-5,
+    "mixed.gamma2": 3.0e-5,
+    "mixed.index": 3.9e-5,
     "scaled.alpha": 0.05,
-    "scaled.gamma1": 4.4e-3,
-    "scaled.gamma2": 4.4e-3,
-    "scaled.index": 8.8e-3,
+    "scaled.gamma1": 2.3e-5,
+    "scaled.gamma2": 2.3e-5,
+    "scaled.index": 3.0e-5,
     # not a recorded quantity: the largest pointwise relative change of notebook 03's loop
     # curves (|W_s S|, |W_u K S|, |W_T T| of both designs) between the two environments,
-    # 9.1e-2 (|W_u K S| and |W_T T| of the H-inf design); its peaks are printed with it
+    # 9.1e-2 (|W_u K S| and |W_T T| of the H-inf design), measured before the decay-rate
+    # floor and kept as a conservative bound; its peaks are printed with it
     "loops.peak": 9.1e-2,
 }
 #: Spread assumed for a quantity not in :data:`SPREAD` (three digits).
@@ -76,7 +81,7 @@ def digits(name: str) -> int:
     Examples
     --------
     >>> digits("h2_alone.gamma2"), digits("scaled.alpha")
-    (2, 1)
+    (4, 1)
     """
     spread = SPREAD.get(name, DEFAULT_SPREAD)
     return max(1, math.floor(-math.log10(SPREAD_MARGIN * spread)))

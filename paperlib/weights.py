@@ -124,6 +124,10 @@ def _build(num: Sequence[float], den: Sequence[float], name: str, inputs: str,
 
 
 # ----------------------------------------------------------------------------- weights
+#: Location -W_S_POLE [rad/s] of W_s's moved integrator (sec. 6: "(s + 0.01)").
+W_S_POLE = 0.01
+
+
 def W_f(*, tau: float = 0.01, inputs: str = "W_f_in", outputs: str = "W_f_out") -> control.StateSpace:
     """All-pass delay approximation ``W_f = (-tau s + 1) / (tau s + 1)``, section 6.
 
@@ -200,7 +204,7 @@ def W_u(*, gain: float = 0.001, inputs: str = "u", outputs: str = "z_u") -> cont
     return _build([gain], [1.0], "W_u", inputs, outputs)
 
 
-def W_s(*, gain: float = 0.09, pole: float = 0.01, wn: float = 5.0, zeta: float = 1.0,
+def W_s(*, gain: float = 0.09, pole: float = W_S_POLE, wn: float = 5.0, zeta: float = 1.0,
         inputs: str = "e", outputs: str = "z_s") -> control.StateSpace:
     """Performance weight ``W_s = gain (s^2 + 10 s + 25) / ((s + pole)(s + 10))``, section 6.
 

@@ -1,8 +1,8 @@
 """How much a 1e-10 relative perturbation of the plant data moves the beam designs (not a test).
 
 Run: ``.venv/bin/python tests/benchmark_perturbation.py [seeds [decay_rate]]`` (default 10
-seeds; ``decay_rate`` in rad/s, default 0, is the engine's decay-rate floor for the mixed and
-scaled designs, see ``benchmark_drift.py``).
+seeds; ``decay_rate`` in rad/s, default the default reading's floor ``Reading().decay_rate``,
+is the engine's decay-rate floor of every design, see ``benchmark_drift.py``).
 
 Every nonzero entry of A, B, C, D of the generalized plant is multiplied by
 ``1 + 1e-10 * N(0, 1)`` (seeded). For each design of notebooks 03-06 (H-inf alone, H2 alone,
@@ -13,21 +13,24 @@ nearest unperturbed one, relative to its magnitude) and, for the scaled design (
 06's controller), the step metrics of the nominal beam. Issue #10's goal: < 1e-6 for bounds
 and norms, < 1e-4 for poles, < 1e-3 for step metrics.
 
-Measured 2026-12-17 (3 seeds, 2 cores, default OpenBLAS), far from that goal:
+Measured 2026-12-17 on 2 cores, default OpenBLAS. Before (3 seeds, no floor, conditioning
+stage at 1e-6 / gap 1e-2) and now (10 seeds, floor 5e-3 rad/s, conditioning at 1e-9 / 1e-8):
 
-=======  =======  ======  ========  =====  ===============================
-design   optimum  bounds  achieved  poles  step metrics
-=======  =======  ======  ========  =====  ===============================
-hinf     4.3e-4   2.9e-4  3.8e-4    0.18
-h2       2.0e-4   1.2e-4  6.9e-5    0.091
-mixed    9.1e-5   7.0e-4  1.0e-3    0.068
-scaled   7.7e-5   2.5e-3  5.0e-3    0.37   overshoot 0.19, settling 1.2e-3
-=======  =======  ======  ========  =====  ===============================
+=======  =================  =================  =================  ===========  ==================
+design   optimum            bounds             achieved           poles        step overshoot
+=======  =================  =================  =================  ===========  ==================
+hinf     4.3e-4 -> 3.7e-4   2.9e-4 -> 1.9e-4   3.8e-4 -> 2.2e-4   0.18 -> 0.37
+h2       2.0e-4 -> 9.9e-6   1.2e-4 -> 5.0e-6   6.9e-5 -> 6.3e-6   0.091 -> 0.042
+mixed    9.1e-5 -> 3.9e-5   7.0e-4 -> 2.2e-5   1.0e-3 -> 2.9e-5   0.068 -> 0.022
+scaled   7.7e-5 -> 3.0e-5   2.5e-3 -> 1.9e-5   5.0e-3 -> 7.2e-5   0.37 -> 0.11  0.19 -> 9.9e-3
+=======  =================  =================  =================  ===========  ==================
 
-The optimum moves 1e6 times more than the data: the solver stops where its residuals,
-relative to the iterate's size (trace X ~ 1e4 .. 1e6 in the scaled coordinates), meet its
-tolerance, and along the directions in which the Lyapunov variables grow toward the infimum
-that stopping point is not a smooth function of the data.
+The goal is not met. What remains is the optimum's own spread, which the conditioning stage's
+relaxed row passes on: the solver stops where its residuals, relative to the iterate's size
+(trace X ~ 1e4 .. 1e6 in the scaled coordinates), meet its tolerance, and where the infimum
+is not attained (H-inf: a controller pole escapes to infinity as the solver goes on) that
+stopping point is not a smooth function of the data. The floor holds the slow closed-loop
+pair that used to drift to the origin; the fast escaping pole is not held.
 """
 from __future__ import annotations
 
@@ -54,13 +57,12 @@ def perturbed(P: ct.StateSpace, seed: int) -> ct.StateSpace:
     return ct.ss(*mats, inputs=P.input_labels, outputs=P.output_labels)
 
 
-def designs(gp, decay_rate: float = 0.0):
+def designs(gp, decay_rate: float):
     """name -> (plant attribute of the GeneralizedPlant, design function of that plant)."""
-    kw = dict(h2_strictly_proper=gp.h2_strictly_proper)
-    kw_mixed = dict(kw, decay_rate=decay_rate)
+    kw_mixed = dict(h2_strictly_proper=gp.h2_strictly_proper, decay_rate=decay_rate)
     return {
-        "hinf": ("P_hinf", lambda P: hinfsyn_lmi(P, gp.nmeas, gp.ncon)),
-        "h2": ("P_h2", lambda P: h2syn_lmi(P, gp.nmeas, gp.ncon, **kw)),
+        "hinf": ("P_hinf", lambda P: hinfsyn_lmi(P, gp.nmeas, gp.ncon, decay_rate=decay_rate)),
+        "h2": ("P_h2", lambda P: h2syn_lmi(P, gp.nmeas, gp.ncon, **kw_mixed)),
         "mixed": ("P", lambda P: h2hinfsyn_lmi(P, gp.nmeas, gp.ncon, gp.nz2,
                                                weights=(0.6, 0.4), **kw_mixed)),
         "scaled": ("P", lambda P: h2hinfsyn_lmi(P, gp.nmeas, gp.ncon, gp.nz2,
@@ -96,10 +98,10 @@ def pole_change(p0: np.ndarray, p: np.ndarray) -> float:
 def main() -> None:
     warnings.simplefilter("ignore")
     seeds = int(sys.argv[1]) if len(sys.argv) > 1 else 10
-    decay_rate = float(sys.argv[2]) if len(sys.argv) > 2 else 0.0
     gp = generalized_plant(Reading())
+    decay_rate = float(sys.argv[2]) if len(sys.argv) > 2 else gp.decay_rate
     print(f"perturbation: relative {RTOL:g} on every entry of A, B, C, D; {seeds} seeds; "
-          f"decay-rate floor of the mixed and scaled designs {decay_rate:g} rad/s")
+          f"decay-rate floor of every design {decay_rate:g} rad/s")
     for name, (attr, design) in designs(gp, decay_rate).items():
         P = getattr(gp, attr)
         base = design(P)

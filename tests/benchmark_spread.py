@@ -7,7 +7,8 @@ Run it once per environment, then compare the files (not a test; prints a table)
         OPENBLAS_NUM_THREADS=1 .venv/bin/python tests/benchmark_spread.py run build/spread-env2.json
     .venv/bin/python tests/benchmark_spread.py compare build/spread-*.json
 
-``run`` designs what notebooks 03-05 record (H-inf alone, H2 alone, the mixed design at
+``run`` designs what notebooks 03-05 record, with the default reading's decay-rate floor
+(H-inf alone, H2 alone, the mixed design at
 (0.6, 0.4) and the scaled-Lyapunov design at the paper's grid point alpha = 0.8 with the
 shared probe of the sweep) and writes bound and achieved value of each quantity with full
 precision. ``compare`` prints, per quantity, the largest relative spread over the files and
@@ -31,8 +32,8 @@ SCALED_ALPHA = 0.8
 
 def measure() -> dict[str, dict[str, float]]:
     gp = generalized_plant(Reading())
-    kw = dict(h2_strictly_proper=gp.h2_strictly_proper)
-    hinf = hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon)
+    kw = dict(h2_strictly_proper=gp.h2_strictly_proper, decay_rate=gp.decay_rate)
+    hinf = hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon, decay_rate=gp.decay_rate)
     h2 = h2syn_lmi(gp.P_h2, gp.nmeas, gp.ncon, **kw)
     out = {"hinf_alone.gamma1": {"bound": hinf.gamma1_bound, "achieved": hinf.gamma1},
            "h2_alone.gamma2": {"bound": h2.gamma2_bound, "achieved": h2.gamma2}}

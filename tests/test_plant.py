@@ -231,6 +231,8 @@ def test_inputs_canonical_order_and_subsets():
     (dict(controller_feedthrough="none"), "controller_feedthrough"),
     (dict(channel_inputs="split"), "channel_inputs"),
     (dict(channel_inputs="separate", inputs=("w_in",)), "channel_inputs"),
+    (dict(decay_rate=-1e-3), "decay_rate"), (dict(decay_rate=0.01), "decay_rate"),
+    (dict(decay_rate=float("nan")), "decay_rate"),
 ])
 def test_reading_validation(kw, field):
     with pytest.raises(ValueError, match=rf"Reading\.{field} = .* expected"):

@@ -23,10 +23,10 @@ def test_markdown_table_shape():
     lines = results.markdown_table(data).splitlines()
     assert lines[0] == "| quantity | paper | ours | bound | achieved | relative deviation |"
     assert len(lines) == 2 + len(results.TABLE_QUANTITIES)
-    # our numbers at the digits their spread supports (2 for mixed.gamma1), the deviation
+    # our numbers at the digits their spread supports (3 for mixed.gamma1), the deviation
     # (ours - paper) / paper from the unrounded value
-    assert results.digits("mixed.gamma1") == 2
-    assert "| mixed.gamma1 | 0.241 | 0.48 | 0.48 | 0.3 | +1.00 |" in lines
+    assert results.digits("mixed.gamma1") == 3
+    assert "| mixed.gamma1 | 0.241 | 0.482 | 0.482 | 0.3 | +1.00 |" in lines
     assert "| hinf_alone.gamma1 | 0.219 | not computed | - | - | - |" in lines
 
 

@@ -28,6 +28,10 @@ from paperlib.synthesis import (Design, InfeasibleError, NotStabilizableError, S
 RTOL_BOUND = 1e-3  # verify_rtol default: achieved may exceed the bound by 0.1 %
 
 
+#: The fixed-X conditioning stage (off by default) at the tolerances it was validated at.
+FIXED_X = dict(condition_fixed_x=True, condition_tol=1e-6, condition_gap_tol=1e-2)
+
+
 @pytest.fixture(autouse=True)
 def _quiet():
     with warnings.catch_warnings():
@@ -398,11 +402,10 @@ def test_beam_mixed_limit_h2(gp, beam_h2):
     (lambda gp, beam_hinf: h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(0.5, 0.5)), (0.5, 0.5)),
     (lambda gp, beam_hinf: beam_hinf, (1.0, 0.0)),
     (lambda gp, beam_hinf: h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, nz2=gp.nz2, weights=(0.6, 0.4),
-                                         h2_strictly_proper=True), (0.6, 0.4)),
+                                         h2_strictly_proper=True, **FIXED_X), (0.6, 0.4)),
     (lambda gp, beam_hinf: h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, nz2=gp.nz2, weights=(0.6, 0.4),
-                                         h2_strictly_proper=True, condition_fixed_x=False),
-     (0.6, 0.4)),
-], ids=["sgc_hinf", "sgc_mixed", "beam_hinf", "beam_mixed", "beam_mixed_x_and_y"])
+                                         h2_strictly_proper=True), (0.6, 0.4)),
+], ids=["sgc_hinf", "sgc_mixed", "beam_hinf", "beam_mixed_fixed_x", "beam_mixed_x_and_y"])
 def test_conditioning_stays_within_relaxation(gp, beam_hinf, design, weights):
     """The conditioning point's certified objective alpha1 g1b^2 + alpha2 g2b^2 is at most
     (1 + relax) times the optimum, as documented. Before the relaxed row was scaled, the
@@ -439,13 +442,14 @@ def test_fixed_x_chord_bound():
 
 
 @pytest.mark.parametrize("design", [
-    lambda gp: h2syn_lmi(SGC_H2, 1, 1),
-    lambda gp: h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(0.5, 0.5)),
+    lambda gp: h2syn_lmi(SGC_H2, 1, 1, **FIXED_X),
+    lambda gp: h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(0.5, 0.5), **FIXED_X),
     lambda gp: h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, nz2=gp.nz2, weights=(0.6, 0.4),
-                             h2_strictly_proper=True),
+                             h2_strictly_proper=True, **FIXED_X),
 ], ids=["sgc_h2", "sgc_mixed", "beam_mixed"])
 def test_fixed_x_stage_margin_is_certified(gp, design):
-    """Designs with an H2 channel come out of the fixed-X conditioning stage, and its margin t
+    """With the fixed-X stage on (at its former loose tolerances, where it was validated),
+    designs with an H2 channel come out of it, and its margin t
     is a true lower bound on the smallest eigenvalue of [[Y, I], [I, X]] at the returned point
     (the engine's X, Y are read through a spy on _finish)."""
     seen = {}
@@ -474,12 +478,38 @@ def test_fixed_x_stage_falls_back_to_x_and_y(gp, monkeypatch):
         raise syn.SolverError("forced", status="forced_failure")
 
     monkeypatch.setattr(lmis._FixedXProblem, "solve", fail)
-    d = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(0.5, 0.5))
+    d = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(0.5, 0.5), condition_fixed_x=True)
     assert d.info.conditioning == "X and Y"
     assert any("fixed-X" in a and "forced_failure" in a for a in d.info.attempts)
     ref = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(0.5, 0.5), condition_fixed_x=False)
     assert d.gamma1_bound == pytest.approx(ref.gamma1_bound, rel=1e-9)
     assert d.gamma2_bound == pytest.approx(ref.gamma2_bound, rel=1e-9)
+
+
+def _perturbed(P: ct.StateSpace, seed: int, rtol: float = 1e-10) -> ct.StateSpace:
+    """``P`` with every entry of A, B, C, D multiplied by 1 + rtol N(0, 1) (seeded)."""
+    rng = np.random.default_rng(seed)
+    mats = [np.asarray(M, dtype=float) * (1.0 + rtol * rng.standard_normal(np.shape(M)))
+            for M in (P.A, P.B, P.C, P.D)]
+    return ct.ss(*mats, inputs=P.input_labels, outputs=P.output_labels)
+
+
+def test_beam_mixed_design_is_a_function_of_the_problem(gp):
+    """Issue #10's perturbation test on the beam's mixed (0.6, 0.4) design, with the default
+    reading's decay-rate floor: plant data perturbed by relative 1e-10 (2 seeds) move the
+    bounds and achieved norms by less than 2e-4. Measured 2.2e-5 / 2.9e-5 (3 seeds); with
+    the conditioning stage at its former loose tolerances (1e-6, gap 1e-2) 2.6e-3 / 7.9e-4,
+    and without the floor 4.9e-4 / 2.4e-4. Every closed-loop pole lies left of -decay_rate."""
+    kw = dict(nz2=gp.nz2, weights=(0.6, 0.4), h2_strictly_proper=True,
+              decay_rate=gp.decay_rate)
+    base = h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, **kw)
+    assert base.info.decay_rate == gp.decay_rate > 0
+    assert np.max(base.closed_loop.poles().real) <= -gp.decay_rate * (1 - 1e-6)
+    ref = np.array([base.gamma1_bound, base.gamma2_bound, base.gamma1, base.gamma2])
+    for seed in (0, 1):
+        d = h2hinfsyn_lmi(_perturbed(gp.P, seed), gp.nmeas, gp.ncon, **kw)
+        got = np.array([d.gamma1_bound, d.gamma2_bound, d.gamma1, d.gamma2])
+        assert np.max(np.abs(got / ref - 1)) < 2e-4, (seed, got / ref - 1)
 
 
 def test_beam_shared_probe(gp):
