@@ -759,6 +759,29 @@ def number_verdict(name: str, default: float | None, calibrated: float | None) -
     return VERDICTS[2]
 
 
+def alpha_verdict(default_band: tuple[float, float] | None,
+                  calibrated_band: tuple[float, float] | None) -> str:
+    """Classification of "alpha = 0.7" (:data:`paperlib.results.VERDICTS`) by flat bands.
+
+    The index is flat near its best alpha, so the paper's alpha is reproduced when it lies
+    in the band of grid alphas whose index bound is within :data:`FLAT_RTOL` of the best
+    (as :attr:`AlphaResult.alpha_deviation` counts it): "reproduced" for the default
+    reading's band, "reproduced under the calibrated reading" for the fit's, else "not
+    reproduced". A band is (smallest, largest) grid alpha, or None if not computed.
+
+    Examples
+    --------
+    >>> alpha_verdict((0.7, 0.9), (0.8, 0.8))
+    'reproduced'
+    >>> alpha_verdict((0.8, 0.9), (0.6, 0.7)), alpha_verdict((0.8, 0.9), None)
+    ('reproduced under the calibrated reading', 'not reproduced')
+    """
+    for band, verdict in ((default_band, VERDICTS[0]), (calibrated_band, VERDICTS[1])):
+        if band is not None and band[0] <= PAPER_ALPHA <= band[1]:
+            return verdict
+    return VERDICTS[2]
+
+
 def paper_reduction_range() -> tuple[float, float]:
     """Interval of the index reduction 1 - 7.37e-2 / 7.76e-2 that the printed digits allow."""
     a, b = reference.get("mixed.index"), reference.get("scaled.index")

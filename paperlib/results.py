@@ -87,8 +87,12 @@ def digits(name: str) -> int:
     return max(1, math.floor(-math.log10(SPREAD_MARGIN * spread)))
 
 
-#: Significant digits of the stored relative deviation from the paper.
+#: Significant digits of the stored relative deviation from the paper (fewer where the
+#: spread says so, :func:`rounded_deviation`).
 DEVIATION_DIGITS = 2
+#: Recorded quantities that are grid values (exact where computed; their :data:`SPREAD` is
+#: the grid step's).
+GRID_QUANTITIES = ("scaled.alpha",)
 
 
 def spread_rtol(*names: str) -> float:
@@ -144,10 +148,7 @@ def format_uncertain(x: float, err: float, signed: bool = False) -> str:
 
 
 def deviation(name: str, ours: float) -> float:
-    """(ours - paper) / |paper| from the unrounded value, to :data:`DEVIATION_DIGITS` digits.
-
-    Its relative spread is that of ``ours`` times ours / |ours - paper|, below 1e-2 for
-    every table quantity (deviations of 14-65 %), so two digits hold.
+    """(ours - paper) / |paper| from the unrounded value, stored as :func:`rounded_deviation`.
 
     Examples
     --------
@@ -155,7 +156,34 @@ def deviation(name: str, ours: float) -> float:
     -0.37
     """
     paper = get(name).value
-    return float(f"{(float(ours) - paper) / abs(paper):.{DEVIATION_DIGITS - 1}e}")
+    return rounded_deviation(name, (float(ours) - paper) / abs(paper))
+
+
+def rounded_deviation(name: str, d: float) -> float:
+    """Relative deviation ``d`` of quantity ``name`` as stored: :data:`DEVIATION_DIGITS`
+    significant digits, and no more decimals than the spread of ``name`` supports.
+
+    ``d = ours / paper - 1`` moves by ``|1 + d|`` times the relative spread of ``ours``
+    (:data:`SPREAD`); its last stored decimal is at least :data:`SPREAD_MARGIN` times that.
+    Two significant digits alone failed near 0: the calibrated mixed.gamma2's 0.8 % was
+    stored as 0.0082 and as 0.0081 under the second numerical environment. A grid quantity
+    (:data:`GRID_QUANTITIES`) is exact where it is computed: two digits.
+
+    Examples
+    --------
+    >>> rounded_deviation("mixed.gamma1", -0.36947), rounded_deviation("mixed.gamma2", 0.00815)
+    (-0.37, 0.008)
+    >>> rounded_deviation("scaled.alpha", 0.142857)
+    0.14
+    """
+    d = float(d)
+    if d == 0.0 or not math.isfinite(d):
+        return d
+    decimals = DEVIATION_DIGITS - 1 - math.floor(math.log10(abs(d)))
+    if name not in GRID_QUANTITIES:
+        err = SPREAD_MARGIN * abs(1.0 + d) * SPREAD.get(name, DEFAULT_SPREAD)
+        decimals = min(decimals, math.floor(-math.log10(err)))
+    return float(round(d, max(decimals, 0)))
 
 
 def _round(x: float | None, name: str) -> float | None:
@@ -406,7 +434,7 @@ def record_calibrated(structure: str, reading: dict[str, Any],
         rows[name] = {"paper": get(name).value, "ours": _round(b, name),
                       "bound": _round(b, name), "achieved": _round(a, name),
                       "digits": digits(name),
-                      "deviation": float(f"{float(d):.{DEVIATION_DIGITS - 1}e}")}
+                      "deviation": rounded_deviation(name, d)}
     for k, v in ratios.items():
         if v is None or not math.isfinite(v):
             raise ValueError(f"ratio {k} = {v!r} cannot be stored")

@@ -34,6 +34,17 @@ def test_alpha_deviation_is_zero_inside_the_flat_band():
     assert _alpha((0.6, 0.9)).reduction == pytest.approx(0.25)
 
 
+def test_alpha_verdict_follows_the_flat_bands():
+    """The paper's 0.7 counts as reproduced where it lies in a flat band, as alpha_deviation
+    counts it: the default reading's band first, then the fit's; the ends are inclusive."""
+    assert cb.alpha_verdict((0.7, 0.9), None) == "reproduced"
+    assert cb.alpha_verdict((0.8, 0.9), (0.7, 0.7)) == "reproduced under the calibrated reading"
+    assert cb.alpha_verdict((0.8, 0.9), (0.8, 1.0)) == "not reproduced"
+    assert cb.alpha_verdict(None, None) == "not reproduced"
+    band = (0.6, 0.9)
+    assert (cb.alpha_verdict(band, None) == "reproduced") == (_alpha(band, best=0.9).alpha_deviation == 0)
+
+
 def _fake_evaluation(r: Reading) -> cb.Evaluation:
     """Closed-form 'quantities': every one equals the paper's times a factor that is 1 at
     W_u = 0.02, sigma_n = 0.5, W_s = 0.09, m = 0.25 (worst deviation 0 there)."""

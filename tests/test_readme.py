@@ -1,6 +1,9 @@
 """The README's "Paper vs. ours" table is exactly results.markdown_table() of figures/results.json."""
 from pathlib import Path
 
+from hypothesis import given
+from hypothesis import strategies as st
+
 from paperlib import results
 
 README = Path(__file__).resolve().parent.parent / "README.md"
@@ -39,3 +42,16 @@ def test_update_readme_replaces_only_the_table(tmp_path):
     assert text.startswith("intro\n") and text.endswith("outro\n") and "old" not in text
     assert results.markdown_table(data) in text
     assert not results.update_readme(readme, data)       # idempotent
+
+
+@given(st.sampled_from(sorted(set(results.TABLE_QUANTITIES) - set(results.GRID_QUANTITIES))),
+       st.floats(-0.95, 3.0).filter(lambda d: abs(d) > 1e-9))
+def test_stored_deviation_resolution_covers_ten_times_its_spread(name, d):
+    """A stored deviation's last decimal is at least SPREAD_MARGIN times the absolute spread
+    (1 + d) SPREAD[name] of the deviation, and the stored value is within half of it."""
+    stored = results.rounded_deviation(name, d)
+    text = repr(stored)
+    decimals = len(text.split(".")[1]) if "." in text and "e" not in text else 0
+    spread = results.SPREAD.get(name, results.DEFAULT_SPREAD)
+    assert 10.0 ** -decimals >= results.SPREAD_MARGIN * abs(1 + d) * spread * (1 - 1e-12)
+    assert abs(stored - d) <= 0.5 * 10.0 ** -decimals * (1 + 1e-9)
