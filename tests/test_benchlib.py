@@ -106,20 +106,20 @@ FAST = [r for r in _refs() if r["reference"] is not None and r["nx"] <= FAST_STA
         and r["settled"]]
 
 #: Problems of FAST on which the engine returns a design more than 2 % above the reference
-#: today (issue #10 open; measured with tests/benchmark_library.py). Strict: the test fails
-#: as soon as one of them passes, so the list cannot go stale.
+#: on some machines (issue #10 open; measured with tests/benchmark_library.py), with the
+#: excess asserted instead and why. FS H2 was a strict xfail until the second numerical
+#: environment of CI passed it (within 2 %) while the default one gave +2.65 %: a result on
+#: the threshold that the BLAS kernel decides, so the test asserts the known band instead.
 KNOWN_MISSES = {
-    ("FS", "h2"): "achieved 17270.6 against 16795 (+2.8 %); 17190.7 with time_scale=1, "
-                  "17026.6 without io scaling: the solver stops at a different point per "
-                  "normalisation, all above the Riccati reference",
+    ("FS", "h2"): (0.05, "achieved 17240.2 against 16795 (+2.65 %) with the default OpenBLAS "
+                         "kernel, within 2 % under the second environment; 17190.7 with "
+                         "time_scale=1, 17026.6 without io scaling: the solver stops at a "
+                         "different point per normalisation, all above the Riccati reference"),
 }
 
 
 def _case(rec):
-    key = (rec["plant"], rec["kind"])
-    marks = ([pytest.mark.xfail(strict=True, reason=KNOWN_MISSES[key])]
-             if key in KNOWN_MISSES else [])
-    return pytest.param(rec, id=f"{rec['plant']}-{rec['kind']}", marks=marks)
+    return pytest.param(rec, id=f"{rec['plant']}-{rec['kind']}")
 
 
 @pytest.mark.parametrize("rec", [_case(r) for r in FAST])
@@ -132,9 +132,10 @@ def test_engine_not_worse_than_reference(rec):
     if not out["status"].startswith("design"):
         return      # a typed SynthesisError: allowed (counted as a miss by the benchmark)
     assert out["stable"], "returned controller does not stabilize the original plant"
-    assert out["achieved"] <= rec["reference"] * (1 + SERIOUS), (
-        f"achieved {out['achieved']:.6g} > reference {rec['reference']:.6g} + 2 % "
-        f"({100 * out['rel']:+.2f} %)")
+    allowed, why = KNOWN_MISSES.get((rec["plant"], rec["kind"]), (SERIOUS, ""))
+    assert out["achieved"] <= rec["reference"] * (1 + allowed), (
+        f"achieved {out['achieved']:.6g} > reference {rec['reference']:.6g} + "
+        f"{100 * allowed:g} % ({100 * out['rel']:+.2f} %) {why}")
 
 
 @pytest.mark.parametrize("rec", [r for r in _refs() if r["plant"] in ("TF1", "TF2", "TF3")

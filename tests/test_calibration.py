@@ -216,11 +216,11 @@ def test_record_calibrated_and_readme_table(tmp_path):
     data = json.loads(path.read_text())
     q = data["calibrated"]["quantities"]
     assert set(q) == set(results.TABLE_QUANTITIES)
-    assert q["mixed.gamma1"]["ours"] == 0.24            # 2 digits (its spread)
+    assert q["mixed.gamma1"]["ours"] == 0.241           # 3 digits (its spread)
     text = results.markdown_table(data)
     lines = text.splitlines()
     assert lines[0].endswith("| calibrated | calibrated deviation |")
-    assert "| mixed.gamma1 | 0.241 | not computed | - | - | - | 0.24 | +0.00 |" in lines
+    assert "| mixed.gamma1 | 0.241 | not computed | - | - | - | 0.241 | +0.00 |" in lines
     assert "| alpha = 0.7 | not reproduced | notebook 07 |" in lines
     assert "closest reading" in text and "1.3 (gamma1)" in text
     with pytest.raises(ValueError, match="verdict"):

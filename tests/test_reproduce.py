@@ -144,8 +144,8 @@ def test_successful_run_publishes_figures_record_notebooks_and_readme(tmp_path, 
     assert not (layout.figures / "old_removed.csv").exists()     # a full run replaces figures/
     assert not [p.name for p in layout.figures.iterdir() if p.name.startswith(".")]  # no lock
     record = json.loads((layout.figures / "results.json").read_text())
-    assert record["quantities"]["mixed.gamma1"]["ours"] == 0.15  # 2 digits (results.SPREAD)
-    assert "| mixed.gamma1 | 0.241 | 0.15 |" in layout.readme.read_text()
+    assert record["quantities"]["mixed.gamma1"]["ours"] == 0.152  # 3 digits (results.SPREAD)
+    assert "| mixed.gamma1 | 0.241 | 0.152 |" in layout.readme.read_text()
     assert nbformat.read(layout.notebooks / "01_a.ipynb", as_version=4).cells[0].execution_count == 1
     assert not layout.stage.exists()
 

@@ -51,9 +51,12 @@ def test_design_figures_allow_the_engine_spread_but_not_more(dirs):
 
 
 def test_record_compared_at_ten_times_the_spread(dirs):
-    write(dirs[1], "results.json", record(0.1502))        # 1.3e-3 < 10 x 6.5e-4
+    from paperlib import results
+    allowed = results.SPREAD_MARGIN * results.SPREAD["mixed.gamma1"]
+    write(dirs[0], "results.json", record(0.152))
+    write(dirs[1], "results.json", record(0.152 * (1 + 0.9 * allowed)))
     assert stale.check(dirs[1], dirs[0]) == []
-    write(dirs[1], "results.json", record(0.16))
+    write(dirs[1], "results.json", record(0.152 * (1 + 1.5 * allowed)))
     assert any("mixed.gamma1.ours" in p for p in stale.check(dirs[1], dirs[0]))
 
 
