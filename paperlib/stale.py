@@ -10,11 +10,11 @@ Tolerances (relative to the largest magnitude of a column, or of a number, plus 
 the last stored digit, which round-off can flip):
 :data:`MODEL_RTOL` for figures of the beam model and the weights (notebooks 01-02: linear
 algebra, round-off only), :data:`DESIGN_RTOL` for figures that depend on an LMI design
-(notebooks 03-07), and for ``results.json`` ten times each quantity's measured spread
-(:data:`paperlib.results.SPREAD`). :data:`DESIGN_RTOL` is wide because the engine's designs
-still move by up to 2e-3 in their levels and by up to 20 % in the time-domain metrics of
-notebook 06 between environments (the engine issue); it catches a changed design, not a
-changed digit.
+(notebooks 03-09), and for ``results.json`` ten times each quantity's measured spread
+(:data:`paperlib.results.SPREAD`). :data:`DESIGN_RTOL` covers the designs' spread between
+environments with a margin; :data:`FIGURE_RTOL` names the figures whose data include numbers
+that the problem does not determine, each with its measured change. It catches a changed
+design, not a changed digit.
 
 Examples
 --------
@@ -39,24 +39,29 @@ __all__ = ["MODEL_RTOL", "DESIGN_RTOL", "compare_columns", "check", "main"]
 
 #: Figures of notebooks 01-02 (model and weights): round-off only.
 MODEL_RTOL = 1e-6
-#: Figures that depend on an LMI design (notebooks 03-07).
-DESIGN_RTOL = 5e-2
+#: Figures that depend on an LMI design (notebooks 03-09). Measured between the two
+#: environments of ``make test`` / ``make test-env2`` (nbval runs of 57ac944, largest change
+#: relative to the column's largest magnitude): at most 3.3e-3 (09_controller's pole real
+#: parts; notebook 06's responses 1e-4, the alpha search 1.5e-3) outside the figures of
+#: :data:`FIGURE_RTOL`. It was 5e-2 while the designs moved with where the solver stopped.
+DESIGN_RTOL = 2e-2
 #: Notebook prefixes whose figures are model-only.
 MODEL_NOTEBOOKS = ("01", "02")
-#: Figures with points where the engine's controller is not determined by the problem, so
-#: its *achieved* norms move between environments although its bounds do not (measured under
-#: the second environment of ``make test-env2``: the H2 norm of the controller at
-#: alpha1 = 1 of Fig. 4, whose H2 weight is 1e-6, 0.788 against 0.722, 8.4 % of the column;
-#: the achieved index at alpha = 7.7 of the alpha search, 5.5 %). Notebook 09: the reduced
-#: final controller's low-frequency phase, set by the free slow dipole (3.82 against 8.49
-#: degrees at 1e-3 rad/s, 11.7 against 24.8 further up: 26 % of the column; its magnitude,
-#: poles and zeros moved by less than 1 %); the payload-robust variant is refitted from the design's
-#: own T, which moves by about 4e-3, and its fitted weight, loop and step change as a whole
-#: between environments (W_T 4930 against 3760, 1/|T| 3.3e9 against 4.8e8, p 0.017 against
-#: 0.083): for that figure only the columns and their lengths are compared, its certificate
-#: ||W_T T|| < 1 is asserted in the notebook under both environments.
-FIGURE_RTOL: dict[str, float] = {"04_tradeoff.csv": 0.15, "05_alpha_search.csv": 0.15,
-                                 "09_controller.json": 0.3, "09_robust_variant.json": math.inf}
+#: Figures with numbers that the problem does not determine, so they move between
+#: environments although the designs' levels do not (measured as for :data:`DESIGN_RTOL`):
+#: 03_loops_hinf's |K S| above about 1e3 rad/s, set by the H-inf controller's fastest pole
+#: (the H-inf optimum is not attained: that pole escapes as the solver goes on), 17 % of the
+#: column; 04_tradeoff's and 08_true_tradeoff's gamma2 bound at alpha1 = 1, whose H2 weight
+#: is 1e-6, so its level is where the solver leaves it (1.25 against 1.05: 16 % of the
+#: column, 5.8 % of 08's); 07_reading_search's worst deviation of the z_s_error = "true"
+#: readings, whose levels are about 1e3 times the paper's (1.5e4 against 1.2e4, 20 %); the
+#: payload-robust variant of notebook 09, refitted from the design's own T (its fitted weight
+#: and 1/|T| change as a whole, 45-58 %): for that figure only the columns and their
+#: lengths are compared, its certificate ||W_T T|| < 1 is asserted in the notebook under
+#: both environments.
+FIGURE_RTOL: dict[str, float] = {"03_loops_hinf.csv": 0.35, "04_tradeoff.csv": 0.3,
+                                 "07_reading_search.json": 0.4, "08_true_tradeoff.json": 0.15,
+                                 "09_robust_variant.json": math.inf}
 
 
 def _numbers(value) -> list:

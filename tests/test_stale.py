@@ -44,8 +44,10 @@ def test_a_changed_model_value_is_stale_with_its_fix(dirs):
 
 
 def test_design_figures_allow_the_engine_spread_but_not_more(dirs):
-    write(dirs[1], "04_design.csv", "g\n0.153\n")          # 2 % (< DESIGN_RTOL)
+    write(dirs[1], "04_design.csv", f"g\n{0.15 * (1 + 0.5 * stale.DESIGN_RTOL):.6g}\n")
     assert stale.check(dirs[1], dirs[0]) == []
+    write(dirs[1], "04_design.csv", f"g\n{0.15 * (1 + 2 * stale.DESIGN_RTOL):.6g}\n")
+    assert any("04_design.csv is stale" in p for p in stale.check(dirs[1], dirs[0]))
     write(dirs[1], "04_design.csv", "g\n0.2\n")            # 33 %
     assert any("04_design.csv is stale" in p for p in stale.check(dirs[1], dirs[0]))
 
