@@ -486,20 +486,13 @@ def test_fixed_x_stage_falls_back_to_x_and_y(gp, monkeypatch):
     assert d.gamma2_bound == pytest.approx(ref.gamma2_bound, rel=1e-9)
 
 
-def _perturbed(P: ct.StateSpace, seed: int, rtol: float = 1e-10) -> ct.StateSpace:
-    """``P`` with every entry of A, B, C, D multiplied by 1 + rtol N(0, 1) (seeded)."""
-    rng = np.random.default_rng(seed)
-    mats = [np.asarray(M, dtype=float) * (1.0 + rtol * rng.standard_normal(np.shape(M)))
-            for M in (P.A, P.B, P.C, P.D)]
-    return ct.ss(*mats, inputs=P.input_labels, outputs=P.output_labels)
-
-
 def test_beam_mixed_design_is_a_function_of_the_problem(gp):
     """Issue #10's perturbation test on the beam's mixed (0.6, 0.4) design, with the default
     reading's decay-rate floor: plant data perturbed by relative 1e-10 (2 seeds) move the
     bounds and achieved norms by less than 2e-4. Measured 2.2e-5 / 2.9e-5 (3 seeds); with
     the conditioning stage at its former loose tolerances (1e-6, gap 1e-2) 2.6e-3 / 7.9e-4,
     and without the floor 4.9e-4 / 2.4e-4. Every closed-loop pole lies left of -decay_rate."""
+    from tests.benchmark_perturbation import perturbed   # the benchmark's own perturbation
     kw = dict(nz2=gp.nz2, weights=(0.6, 0.4), h2_strictly_proper=True,
               decay_rate=gp.decay_rate)
     base = h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, **kw)
@@ -507,7 +500,7 @@ def test_beam_mixed_design_is_a_function_of_the_problem(gp):
     assert np.max(base.closed_loop.poles().real) <= -gp.decay_rate * (1 - 1e-6)
     ref = np.array([base.gamma1_bound, base.gamma2_bound, base.gamma1, base.gamma2])
     for seed in (0, 1):
-        d = h2hinfsyn_lmi(_perturbed(gp.P, seed), gp.nmeas, gp.ncon, **kw)
+        d = h2hinfsyn_lmi(perturbed(gp.P, seed), gp.nmeas, gp.ncon, **kw)
         got = np.array([d.gamma1_bound, d.gamma2_bound, d.gamma1, d.gamma2])
         assert np.max(np.abs(got / ref - 1)) < 2e-4, (seed, got / ref - 1)
 
