@@ -10,6 +10,8 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.environment.lock.stamp
 # Subset of notebooks for `make reproduce`, by number prefix: make reproduce NB="02 03"
 NB     ?=
+# REWRITE=1: publish every file of the run, also those that reproduce the committed ones
+REWRITE ?=
 
 # nbval's notebook runs write their figures and records here (never into figures/), and share
 # a design store in it (each design computed once per test run); the stale check then
@@ -28,7 +30,8 @@ ENV2 += OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
 .PHONY: help venv reproduce test test-env2 lab lock
 
 help:
-	@echo "make reproduce [NB=02]  execute notebooks/[0-9][0-9]_*.ipynb in order (papermill), normalise metadata"
+	@echo "make reproduce [NB=02]  execute notebooks/[0-9][0-9]_*.ipynb (papermill), publish what changed"
+	@echo "   [REWRITE=1]          ... and also rewrite the files that the run reproduced"
 	@echo "make test               pytest tests/, nbval (--nbval-lax) on notebooks/, stale-record check"
 	@echo "make test-env2          make test under a second numerical environment (CI runs both)"
 	@echo "make lab                JupyterLab from the venv (notebook runs write to build/scratch/)"
@@ -52,7 +55,7 @@ $(STAMP): environment.lock
 	@touch $(STAMP)
 
 reproduce: $(STAMP)
-	$(PY) -m paperlib.reproduce $(NB)
+	$(PY) -m paperlib.reproduce $(if $(REWRITE),--rewrite-all) $(NB)
 
 # pytest exit code 5 means "no tests collected" (e.g. no notebooks yet): not a failure here.
 test: $(STAMP)

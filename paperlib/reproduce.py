@@ -29,6 +29,14 @@ every committed file untouched (the failed notebook is kept in ``build/failed/``
 :func:`normalise_notebook` has removed the volatile metadata that papermill and nbclient add,
 so that two runs give byte-identical files and ``git status`` stays clean.
 
+**What the run reproduces keeps its bytes.** The designs move between machines by about
+3e-5 (:data:`paperlib.results.SPREAD`), so figure data stored to 6 digits change in their last
+digits on another machine although no result changed. A committed figure (data and pictures),
+``results.json`` or notebook that this run reproduces within the stale check's tolerances
+(:func:`paperlib.stale.reproduces`, :func:`paperlib.stale.notebook_reproduces`: checked cells'
+text identical) is therefore kept as it is, and the run says how many files it kept;
+``--rewrite-all`` (``make reproduce REWRITE=1``) writes every file of the run instead.
+
 ``MPLBACKEND`` and ``PYTHONWARNINGS`` are removed from the kernels' environment (the first
 hides inline figures, the second can kill kernels); ``MPLCONFIGDIR`` is set to the repository's
 ``.mplconfig/`` and the font cache is built before the first kernel starts, so no "building the
@@ -285,12 +293,15 @@ def prepare_stage(layout: Layout, full: bool) -> None:
         shutil.copytree(layout.figures, layout.stage / "figures")
 
 
-def publish(layout: Layout, notebooks: Sequence[Path]) -> list[str]:
+def publish(layout: Layout, notebooks: Sequence[Path], keep_reproduced: bool = True
+            ) -> tuple[list[str], list[str]]:
     """Replace the notebooks, ``figures/`` and the README table by the staged run.
 
     Everything is computed and checked first (the README's markers included), then written
-    with signals held; ``figures/`` ends up holding exactly the staged files. Returns the
-    changed paths.
+    with signals held; ``figures/`` ends up holding exactly the staged files. With
+    ``keep_reproduced`` a committed file that the run reproduces keeps its bytes
+    (:func:`_reproduced`), so a run on another machine rewrites only what changed beyond
+    the spread between environments. Returns the changed paths and the kept ones.
 
     Raises
     ------
@@ -300,18 +311,19 @@ def publish(layout: Layout, notebooks: Sequence[Path]) -> list[str]:
     from .results import RESULTS_NAME, readme_text
 
     staged_figures = layout.stage / "figures"
-    writes: dict[Path, bytes] = {nb: (layout.stage / "notebooks" / nb.name).read_bytes()
-                                 for nb in notebooks}
+    staged = {nb: layout.stage / "notebooks" / nb.name for nb in notebooks}
     # hidden files (the record's lock, temporary files) are the run's, not the record's
-    writes.update({layout.figures / f.name: f.read_bytes()
-                   for f in sorted(staged_figures.iterdir())
+    staged.update({layout.figures / f.name: f for f in sorted(staged_figures.iterdir())
                    if f.is_file() and not f.name.startswith(".")})
-    results = staged_figures / RESULTS_NAME
-    if results.exists():
+    kept = _reproduced(layout, staged, notebooks) if keep_reproduced else set()
+    writes = {target: (target if target in kept else source).read_bytes()
+              for target, source in staged.items()}
+    results = layout.figures / RESULTS_NAME
+    if results in writes:
         import json
 
         text = layout.readme.read_text()
-        writes[layout.readme] = readme_text(text, json.loads(results.read_text())).encode()
+        writes[layout.readme] = readme_text(text, json.loads(writes[results])).encode()
     removals = [f for f in sorted(layout.figures.glob("*"))
                 if f.is_file() and f not in writes] if layout.figures.is_dir() else []
     changed = []
@@ -323,7 +335,31 @@ def publish(layout: Layout, notebooks: Sequence[Path]) -> list[str]:
             f.unlink()
             changed.append(_shown(f) + " (removed)")
     shutil.rmtree(layout.stage, ignore_errors=True)
-    return changed
+    return changed, sorted(_shown(k) for k in kept)
+
+
+def _reproduced(layout: Layout, staged: dict[Path, Path], notebooks: Sequence[Path]
+                ) -> set[Path]:
+    """The committed files of ``staged`` (target -> staged file) that this run reproduces.
+
+    A figure (its data, SVG and PNG, one stem) is reproduced when each of its data files is
+    (:func:`paperlib.stale.reproduces`: the stale check's tolerances); ``results.json`` the
+    same way; a notebook when :func:`paperlib.stale.notebook_reproduces` holds and every
+    figure it makes (its number prefix) is reproduced. Byte-identical files count too.
+    """
+    from .stale import notebook_reproduces, reproduces
+
+    present = {t: s for t, s in staged.items() if t.exists()}
+    data = [t for t in staged if t.suffix in (".csv", ".json") and t.parent == layout.figures]
+    bad = {t.stem for t in data if t not in present or not reproduces(t, present[t])}
+    kept = {t for t in present if t.parent == layout.figures and t.stem not in bad
+            and t.stem in {d.stem for d in data}}
+    for nb in notebooks:
+        own = [t for t in staged if t.parent == layout.figures and t.name[:2] == _prefix(nb)]
+        if nb in present and all(t in kept for t in own) and \
+                notebook_reproduces(nb, present[nb]):
+            kept.add(nb)
+    return kept
 
 
 #: Notebooks that read other notebooks' records (07 reads the results of 03-05): started only
@@ -371,7 +407,7 @@ def _execute_in_subprocess(nb: Path, out: Path, failed_dir: Path) -> subprocess.
 
 
 def reproduce(notebooks: Sequence[Path], layout: Layout = Layout(), full: bool = True,
-              lanes: int = LANES) -> int:
+              lanes: int = LANES, keep_reproduced: bool = True) -> int:
     """Run ``notebooks`` into the staging folder and publish them if all succeed.
 
     Up to ``lanes`` notebooks run at once, each in its own process and kernel, in the order
@@ -390,6 +426,9 @@ def reproduce(notebooks: Sequence[Path], layout: Layout = Layout(), full: bool =
         holding exactly this run's output.
     lanes : int
         Notebooks run at the same time (1 for one after another).
+    keep_reproduced : bool
+        Keep the bytes of every committed file that the run reproduces (see :func:`publish`);
+        False writes every file of the run.
 
     Returns
     -------
@@ -445,8 +484,11 @@ def reproduce(notebooks: Sequence[Path], layout: Layout = Layout(), full: bool =
         return 1
     print(f"all {len(notebooks)} notebook(s) in {time.perf_counter() - total:.1f} s "
           f"({lanes} lane(s))")
-    changed = publish(layout, notebooks)
+    changed, kept = publish(layout, notebooks, keep_reproduced)
     print(f"published: {len(changed)} file(s) changed" + "".join(f"\n  {c}" for c in changed))
+    if kept:
+        print(f"kept: {len(kept)} committed file(s) that this run reproduced within the stale "
+              "check's tolerances (python -m paperlib.stale; --rewrite-all writes them too)")
     return 0
 
 
@@ -471,6 +513,9 @@ def main(argv: Iterable[str] | None = None) -> int:
                         help="do not execute; only normalise the selected notebooks' metadata")
     parser.add_argument("--lanes", type=int, default=LANES,
                         help=f"notebooks run at the same time (default {LANES})")
+    parser.add_argument("--rewrite-all", action="store_true",
+                        help="write every file of the run, also those that reproduce the "
+                             "committed ones within the stale check's tolerances")
     parser.add_argument("--execute", nargs=3, metavar=("NB", "OUT", "FAILED_DIR"),
                         help=argparse.SUPPRESS)
     args = parser.parse_args(list(argv) if argv is not None else None)
@@ -500,7 +545,8 @@ def main(argv: Iterable[str] | None = None) -> int:
         print(f"not passed to kernels: {', '.join(removed)}")
     print(f"kernel {KERNEL_NAME}: {kernel_python()}")
     try:
-        return reproduce(notebooks, full=not args.notebooks, lanes=args.lanes)
+        return reproduce(notebooks, full=not args.notebooks, lanes=args.lanes,
+                         keep_reproduced=not args.rewrite_all)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -27,6 +27,7 @@ import csv
 import io
 import json
 import math
+import re
 import sys
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -35,7 +36,8 @@ from .figures import DATA_DIGITS, figure_digits
 from .paths import FIGURES_DIR, REPO_ROOT
 from .results import RESULTS_NAME, SPREAD_MARGIN, DEFAULT_SPREAD, SPREAD
 
-__all__ = ["MODEL_RTOL", "DESIGN_RTOL", "compare_columns", "check", "main"]
+__all__ = ["MODEL_RTOL", "DESIGN_RTOL", "compare_columns", "check", "file_problems",
+           "reproduces", "notebook_reproduces", "text_reproduces", "main"]
 
 #: Figures of notebooks 01-02 (model and weights): round-off only.
 MODEL_RTOL = 1e-6
@@ -225,16 +227,150 @@ def check(run_dir: Path, committed_dir: Path = FIGURES_DIR) -> list[str]:
             where = "this run, not committed" if new.exists() else "committed, not made by this run"
             out.append(f"figures/{name}: {where}; regenerate with `{_regenerate(name)}`")
             continue
-        if name == RESULTS_NAME:
-            problems = _results_problems(old, new)
-        else:
-            rtol = MODEL_RTOL if name.startswith(MODEL_NOTEBOOKS) else DESIGN_RTOL
-            rtol = FIGURE_RTOL.get(name, rtol)
-            problems = compare_columns(_read(old), _read(new), rtol,
-                                       figure_digits(name.rsplit(".", 1)[0]))
         out += [f"figures/{name} is stale: {p}; regenerate with `{_regenerate(name)}`"
-                for p in problems]
+                for p in file_problems(old, new)]
     return out
+
+
+def file_problems(committed: Path, run: Path) -> list[str]:
+    """Differences of one record file (figure data or ``results.json``) beyond its tolerance.
+
+    The tolerance is the one of the module docstring for the file's name (``committed.name``).
+    """
+    name = committed.name
+    if name == RESULTS_NAME:
+        return _results_problems(committed, run)
+    return compare_columns(_read(committed), _read(run), _rtol(name),
+                           figure_digits(name.rsplit(".", 1)[0]))
+
+
+def _rtol(name: str) -> float:
+    """Relative tolerance of the file or notebook ``name`` (by its number prefix)."""
+    rtol = MODEL_RTOL if name.startswith(MODEL_NOTEBOOKS) else DESIGN_RTOL
+    return FIGURE_RTOL.get(name, rtol)
+
+
+def _skeleton(value):
+    """A JSON value with every number replaced by 0 (keys, strings, booleans, lengths kept)."""
+    if isinstance(value, Mapping):
+        return {k: _skeleton(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_skeleton(v) for v in value]
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return 0
+    return value
+
+
+def reproduces(committed: Path, run: Path) -> bool:
+    r"""True if the run's record file reproduces the committed one.
+
+    That is: the same structure (for JSON: the same keys, strings and lengths, numbers
+    aside; for CSV: the same columns and rows) and no number beyond the file's tolerance
+    (:func:`file_problems`). ``make reproduce`` then keeps the committed bytes
+    (:func:`paperlib.reproduce.publish`), so a run on another machine rewrites a file only
+    when a result changed beyond the spread between environments.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> d = Path(tempfile.mkdtemp())
+    >>> _ = (d / "a").mkdir(), (d / "b").mkdir()
+    >>> _ = (d / "a" / "04_x.csv").write_text("g\n0.150000\n")
+    >>> _ = (d / "b" / "04_x.csv").write_text("g\n0.150001\n")
+    >>> reproduces(d / "a" / "04_x.csv", d / "b" / "04_x.csv")
+    True
+    """
+    if committed.suffix == ".json":
+        a, b = json.loads(committed.read_text()), json.loads(run.read_text())
+        if _skeleton(a) != _skeleton(b):
+            return False
+    return not file_problems(committed, run)
+
+
+#: A number as printed in a notebook's text output (sign, digits, decimals, exponent).
+_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def _printed_unit(token: str) -> float:
+    """One unit in the last printed digit of the number ``token`` ("0.0269" -> 1e-4); 0 for
+    an integer, which may be a count (no rounding to flip)."""
+    mantissa, _, exponent = token.lower().partition("e")
+    if "." not in mantissa and not exponent:
+        return 0.0
+    decimals = len(mantissa.partition(".")[2])
+    return 10.0 ** (int(exponent or 0) - decimals)
+
+
+def text_reproduces(committed: str, run: str, rtol: float) -> bool:
+    """True if two printed texts differ only in numbers, each within ``rtol`` relative plus
+    one unit of its last printed decimal digit, and in the width of the space between them.
+
+    Examples
+    --------
+    >>> text_reproduces("gamma 0.1161 (bound 0.1162)", "gamma 0.1162 (bound 0.1162)", 1e-3)
+    True
+    >>> text_reproduces("stable: True", "stable: False", 1e-3)
+    False
+    """
+    def words(text: str) -> list[str]:   # a column width follows its numbers' lengths
+        return [" ".join(part.split()) for part in _NUMBER.split(text)]
+
+    if words(committed) != words(run):
+        return False
+    a, b = _NUMBER.findall(committed), _NUMBER.findall(run)
+    return all(float(x) == float(y) or abs(float(x) - float(y)) <= rtol * max(
+        abs(float(x)), abs(float(y))) + min(_printed_unit(x), _printed_unit(y))
+        for x, y in zip(a, b))
+
+
+def _output_text(out) -> str | None:
+    if out.get("output_type") == "stream":
+        return "".join(out.get("text", ""))
+    data = out.get("data", {})
+    return "".join(data["text/plain"]) if "text/plain" in data else None
+
+
+def _cell_reproduces(a, b, rtol: float) -> bool:
+    """One notebook cell: same type, source and tags; outputs of the same kinds; checked
+    cells' (``# NBVAL_CHECK_OUTPUT``) text identical, the others' within ``rtol``. Pictures
+    are not compared: they are drawn from figure data that :func:`reproduces` compares."""
+    if (a.cell_type, a.source, a.metadata.get("tags")) != \
+            (b.cell_type, b.source, b.metadata.get("tags")):
+        return False
+    if a.cell_type != "code":
+        return True
+    oa, ob = a.get("outputs", []), b.get("outputs", [])
+    kinds = [(o.get("output_type"), o.get("name"), sorted(o.get("data", {}))) for o in oa]
+    if a.execution_count != b.execution_count or \
+            kinds != [(o.get("output_type"), o.get("name"), sorted(o.get("data", {}))) for o in ob]:
+        return False
+    checked = "NBVAL_CHECK_OUTPUT" in a.source
+    for x, y in zip(oa, ob):
+        tx, ty = _output_text(x), _output_text(y)
+        if tx is None:
+            continue
+        if (tx != ty) if checked else not text_reproduces(tx, ty, rtol):
+            return False
+    return True
+
+
+def notebook_reproduces(committed: Path, run: Path) -> bool:
+    """True if the run's executed notebook reproduces the committed one.
+
+    Same cells (type, source, tags, execution counts, kinds of output); the text outputs of
+    checked cells identical, those of the other cells within the notebook's tolerance plus
+    one unit of each number's last printed decimal. The tolerance is the largest of the
+    notebook's figures (:func:`_rtol` of the figure files with its number prefix, e.g. 07's
+    reading table holds the readings of 07_reading_search), :data:`MODEL_RTOL` for
+    notebooks 01-02 and :data:`DESIGN_RTOL` otherwise. Embedded pictures are not compared.
+    """
+    import nbformat
+
+    a, b = (nbformat.read(p, as_version=4) for p in (committed, run))
+    prefix = committed.name[:2]
+    rtol = max([_rtol(committed.name)] + [r for n, r in FIGURE_RTOL.items() if n[:2] == prefix])
+    return len(a.cells) == len(b.cells) and all(
+        _cell_reproduces(x, y, rtol) for x, y in zip(a.cells, b.cells))
 
 
 def main(argv: Iterable[str] | None = None) -> int:

@@ -202,6 +202,25 @@ def test_subset_run_keeps_the_other_figures(tmp_path, restore_output_env):
     assert (layout.figures / "old_removed.csv").exists() and (layout.figures / "01_a.csv").exists()
 
 
+def test_a_run_that_reproduces_the_record_keeps_its_bytes(tmp_path, restore_output_env):
+    """A committed figure within the stale check's tolerance of the run (another machine's
+    last digit) is kept byte for byte, with its notebook; --rewrite-all writes the run's."""
+    layout = tiny_repo(tmp_path)
+    notebooks = reproduce.discover((), layout.notebooks)
+    assert reproduce.reproduce(notebooks, layout) == 0
+    figure = layout.figures / "01_a.csv"
+    figure.write_text("x\n0.333333\n2.000001\n")          # 5e-7 of the column: within 1e-6
+    before = snapshot(layout)
+    assert reproduce.reproduce(notebooks, layout) == 0
+    assert snapshot(layout) == before
+    figure.write_text("x\n0.333333\n2.0001\n")            # 5e-5: beyond, rewritten
+    assert reproduce.reproduce(notebooks, layout) == 0
+    assert figure.read_text() == "x\n0.333333\n2.0\n"
+    figure.write_text("x\n0.333333\n2.000001\n")
+    assert reproduce.reproduce(notebooks, layout, keep_reproduced=False) == 0
+    assert figure.read_text() == "x\n0.333333\n2.0\n"
+
+
 def git_status():
     out = subprocess.run(["git", "status", "--porcelain", "--untracked-files=all"],
                          cwd=paths.REPO_ROOT, capture_output=True, text=True, check=True).stdout

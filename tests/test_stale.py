@@ -102,3 +102,66 @@ def test_record_finding_rounds_to_its_spread_and_rejects_bad_input(tmp_path):
     with pytest.raises(ValueError, match="non-finite"):
         results.record_finding("x.y", float("nan"), spread=0.0, path=path)
     assert "x.y" not in json.loads(path.read_text())["findings"]
+
+
+# -- what make reproduce keeps (paperlib.stale.reproduces, notebook_reproduces) -------------
+def test_a_file_within_its_tolerance_reproduces_and_one_beyond_does_not(dirs):
+    committed, run = dirs
+    write(run, "04_design.csv", f"g\n{0.15 * (1 + 0.5 * stale.DESIGN_RTOL):.6g}\n")
+    assert stale.reproduces(committed / "04_design.csv", run / "04_design.csv")
+    write(run, "04_design.csv", f"g\n{0.15 * (1 + 2 * stale.DESIGN_RTOL):.6g}\n")
+    assert not stale.reproduces(committed / "04_design.csv", run / "04_design.csv")
+    assert stale.reproduces(committed / "results.json", run / "results.json")
+    write(run, "results.json", record(0.15 * (1 + 1e-2)))
+    assert not stale.reproduces(committed / "results.json", run / "results.json")
+
+
+def test_json_with_another_key_or_string_does_not_reproduce(tmp_path):
+    for name, a, b in (("k", {"x": [1.0], "note": "stable"}, {"x": [1.0], "note": "unstable"}),
+                       ("l", {"x": [1.0]}, {"x": [1.0], "y": 2.0}),
+                       ("m", {"x": [1.0, 2.0]}, {"x": [1.0, 2.0]})):
+        write(tmp_path / "a", f"05_{name}.json", json.dumps(a))
+        write(tmp_path / "b", f"05_{name}.json", json.dumps(b))
+    same = [stale.reproduces(tmp_path / "a" / f"05_{n}.json", tmp_path / "b" / f"05_{n}.json")
+            for n in "klm"]
+    assert same == [False, False, True]
+
+
+def test_printed_numbers_within_tolerance_plus_their_last_digit():
+    assert stale.text_reproduces("index 0.0269", "index 0.0270", 1e-9)      # one printed unit
+    assert not stale.text_reproduces("index 0.0269", "index 0.0271", 1e-9)
+    assert stale.text_reproduces("gamma 1.5e-3 s", "gamma 1.51e-3 s", 1e-2)
+    assert not stale.text_reproduces("4 states", "5 states", 1e-2)
+    assert not stale.text_reproduces("ok", "ok, 1 more", 1.0)
+    assert stale.text_reproduces("0 of 3", "0  of  3", float("inf"))      # no inf x 0
+    assert not stale.text_reproduces("0 of 3", "0 of 4", 0.2)
+
+
+def _notebook(path, source, text):
+    from nbformat.v4 import new_code_cell, new_notebook, new_output
+    import nbformat
+    nb = new_notebook()
+    nb.cells = [new_code_cell(source, execution_count=1,
+                              outputs=[new_output("stream", name="stdout", text=text)])]
+    nbformat.write(nb, path)
+    return path
+
+
+@pytest.mark.parametrize("source, run_text, expected", [
+    ("print(g)", "gamma 0.11602\n", True),                       # unchecked: within 2 %
+    ("print(g)", "gamma 0.2\n", False),                          # unchecked: beyond
+    ("# NBVAL_CHECK_OUTPUT\nprint(g)", "gamma 0.11602\n", False),  # checked: exact text only
+    ("# NBVAL_CHECK_OUTPUT\nprint(g)", "gamma 0.11601\n", True),
+])
+def test_notebook_reproduces_compares_checked_cells_exactly(tmp_path, source, run_text, expected):
+    a = _notebook(tmp_path / "03_a.ipynb", source, "gamma 0.11601\n")
+    (tmp_path / "run").mkdir()
+    b = _notebook(tmp_path / "run" / "03_a.ipynb", source, run_text)
+    assert stale.notebook_reproduces(a, b) is expected
+
+
+def test_a_notebook_with_changed_source_does_not_reproduce(tmp_path):
+    a = _notebook(tmp_path / "03_a.ipynb", "print(g)", "gamma 0.11601\n")
+    (tmp_path / "run").mkdir()
+    b = _notebook(tmp_path / "run" / "03_a.ipynb", "print(g, 1)", "gamma 0.11601\n")
+    assert not stale.notebook_reproduces(a, b)
