@@ -23,11 +23,14 @@ significant digits (:data:`DATA_DIGITS` = 6, fewer where :data:`FIGURE_DIGITS` n
 whose data moves more between machines), and the figure is *drawn from the same rounded
 numbers*:
 :func:`rounded` rounds a table once, the notebook plots its columns, and
-:func:`save_figure` refuses data that is not already rounded to its ``digits``. So a file
-changes between two machines only when a stored digit does, and a stored digit is one the
-measured spread between machines leaves untouched (the spread table is in
-:mod:`paperlib.results`). Round-off differences below the stored digits (a different BLAS
-kernel, numpy's SIMD level) then change neither the data nor the drawing.
+:func:`save_figure` refuses data that is not already rounded to its ``digits``. So the
+picture shows exactly the stored numbers, and round-off below the stored digits changes neither the data nor the drawing.
+That suffices for the model figures (notebooks 01-02: byte-identical under both numerical
+environments of ``make test``), not for the LMI-design figures, whose numbers move between
+machines by about 3e-5 (:data:`paperlib.results.SPREAD`), which flips 6th digits. For those
+the rule of publication applies (:mod:`paperlib.reproduce`): a committed figure whose data the
+run reproduces within the stale check's tolerance (:func:`paperlib.stale.reproduces`) keeps
+its bytes (data and pictures), so another machine rewrites a figure only when a result changed.
 
 Output paths come from :mod:`paperlib.paths`, never from the current directory, because
 notebook kernels run inside ``notebooks/``.
