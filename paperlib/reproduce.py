@@ -301,7 +301,8 @@ def publish(layout: Layout, notebooks: Sequence[Path], keep_reproduced: bool = T
     with signals held; ``figures/`` ends up holding exactly the staged files. With
     ``keep_reproduced`` a committed file that the run reproduces keeps its bytes
     (:func:`_reproduced`), so a run on another machine rewrites only what changed beyond
-    the spread between environments. Returns the changed paths and the kept ones.
+    the spread between environments. Returns the changed paths and the kept ones whose
+    bytes the run would have changed.
 
     Raises
     ------
@@ -316,6 +317,7 @@ def publish(layout: Layout, notebooks: Sequence[Path], keep_reproduced: bool = T
     staged.update({layout.figures / f.name: f for f in sorted(staged_figures.iterdir())
                    if f.is_file() and not f.name.startswith(".")})
     kept = _reproduced(layout, staged, notebooks) if keep_reproduced else set()
+    kept_differing = sorted(_shown(t) for t in kept if t.read_bytes() != staged[t].read_bytes())
     writes = {target: (target if target in kept else source).read_bytes()
               for target, source in staged.items()}
     results = layout.figures / RESULTS_NAME
@@ -335,7 +337,7 @@ def publish(layout: Layout, notebooks: Sequence[Path], keep_reproduced: bool = T
             f.unlink()
             changed.append(_shown(f) + " (removed)")
     shutil.rmtree(layout.stage, ignore_errors=True)
-    return changed, sorted(_shown(k) for k in kept)
+    return changed, kept_differing
 
 
 def _reproduced(layout: Layout, staged: dict[Path, Path], notebooks: Sequence[Path]
@@ -487,8 +489,9 @@ def reproduce(notebooks: Sequence[Path], layout: Layout = Layout(), full: bool =
     changed, kept = publish(layout, notebooks, keep_reproduced)
     print(f"published: {len(changed)} file(s) changed" + "".join(f"\n  {c}" for c in changed))
     if kept:
-        print(f"kept: {len(kept)} committed file(s) that this run reproduced within the stale "
-              "check's tolerances (python -m paperlib.stale; --rewrite-all writes them too)")
+        print(f"kept: {len(kept)} committed file(s) whose bytes this run changed only within the "
+              "stale check's tolerances (paperlib.stale; --rewrite-all writes them)"
+              + "".join(f"\n  {k}" for k in kept))
     return 0
 
 
