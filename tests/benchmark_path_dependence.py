@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    OPENBLAS_NUM_THREADS=1 .venv/bin/python tests/benchmark_path_dependence.py
+    OPENBLAS_NUM_THREADS=1 .venv/bin/python tests/benchmark_path_dependence.py [--no-floor]
 
 For the beam's mixed problem (weights (0.6, 0.4), ``condition=False``) at Lyapunov scales
 0.3, 0.7 and 1, the engine is run twice: with the scaling probe at the design's own scale
@@ -21,7 +21,18 @@ optimum: a "certificate" of the synthesis problem above it cannot be a valid low
 On these non-minimal loops (Hankel singular values down to ~1e-13 of the largest) Clarabel
 reports the analysis "optimal_inaccurate", so that column is indicative only.
 
-Measured (2026-12-17, 2 cores, default OpenBLAS): at scale 0.3 the two runs return bounds
+Since the notebooks' designs carry the reading's decay-rate floor (0.005 rad/s), so does this
+script (``--no-floor`` for the measurement below it); the analysis is then of the loop shifted
+by the floor, whose LMIs the synthesis solved. Measured with the floor (2026-12-18, default
+OpenBLAS): at scale 0.3 the two runs return 0.03188927 (own probe) and 0.03185085 (at 1),
+1.2e-3 apart, and the own probe's controller alone is certified (analysis, violation 2.4e-10)
+at 0.03186850, 6.5e-4 below that run's primal and its "dual" 0.03188924; at 0.7 they are
+0.02640685 and 0.02638588 (7.9e-4 apart; the own probe's dual again lies above the other
+run's primal); at 1 identical. The same solve stopped at gap 2e-8 and at the default stops
+at the same point (79 iterations): with the floor the optimum no longer creeps, but where it
+stops still depends on the coordinates the probe picks by up to 1.2e-3.
+
+Measured without the floor (2026-12-17, 2 cores, default OpenBLAS): at scale 0.3 the two runs return bounds
 0.030778 and 0.030268 (1.7 % apart), each with a primal-dual gap near 1e-6, so at least one
 of the two duals is not a valid lower bound of the common LMI problem; at 0.7 they are 0.1 %
 apart and at 1 identical (the probe is then the problem itself).
@@ -84,9 +95,15 @@ def balanced(A: np.ndarray, B: np.ndarray, C: np.ndarray):
     return Ti @ A @ T, Ti @ B, C @ T
 
 
-def analysis(cl, nz_inf: int, nz2: int, scale: float) -> tuple[float, float, str]:
-    """Smallest certified index of the fixed closed loop: (value, worst violation, status)."""
-    A, B, C = balanced(*(np.asarray(m, dtype=float) for m in (cl.A, cl.B, cl.C)))
+def analysis(cl, nz_inf: int, nz2: int, scale: float, shift: float = 0.0
+             ) -> tuple[float, float, str]:
+    """Smallest certified index of the fixed closed loop: (value, worst violation, status).
+
+    ``shift``: the decay-rate floor; the loop is analysed as A + shift I, the loop whose
+    LMIs the synthesis solved (so the value bounds the synthesis optimum from above).
+    """
+    A = np.asarray(cl.A, dtype=float) + shift * np.eye(cl.A.shape[0])
+    A, B, C = balanced(A, *(np.asarray(m, dtype=float) for m in (cl.B, cl.C)))
     D = np.asarray(cl.D, dtype=float)
     n, nw = B.shape
     Ci, Di, C2 = C[:nz_inf], D[:nz_inf], C[nz_inf:nz_inf + nz2]
@@ -172,10 +189,13 @@ class RawCapture:
             float(np.abs(x).max())
 
 
-def main() -> None:
+def main(argv: list[str]) -> None:
     warnings.simplefilter("ignore")
     capture = RawCapture()
     gp = generalized_plant(Reading())
+    # the notebooks' designs carry the reading's decay-rate floor; --no-floor drops it
+    floor = 0.0 if "--no-floor" in argv else gp.decay_rate
+    print(f"decay-rate floor {floor:g} rad/s")
     nz_inf = gp.P.noutputs - gp.nmeas - gp.nz2
     print(f"beam, weights {WEIGHTS}, condition=False; index = 0.6 gamma1^2 + 0.4 gamma2^2")
     print(f"{'scale':>5s} {'probe':>6s} {'primal bound':>13s} {'dual':>13s} {'gap':>9s} "
@@ -186,11 +206,11 @@ def main() -> None:
             d = h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, gp.nz2, weights=WEIGHTS,
                               lyapunov_scale=scale, probe_lyapunov_scale=probe,
                               h2_strictly_proper=gp.h2_strictly_proper, condition=False,
-                              synthesizer=Synthesizer(store=None))
+                              decay_rate=floor, synthesizer=Synthesizer(store=None))
             c = d.info.certificate
             rel, r_max, x_max = capture.residual()   # the optimisation stage's solve
             eig_z, eig_repaired = capture.repair()
-            value, worst, status = analysis(d.closed_loop, nz_inf, gp.nz2, scale)
+            value, worst, status = analysis(d.closed_loop, nz_inf, gp.nz2, scale, floor)
             print(f"{scale:5g} {'own' if probe is None else 'at 1':>6s} {c.primal:13.8f} "
                   f"{c.dual:13.8f} {c.gap:9.1e} {d.info.scaling.z_scale:8.4g} {value:13.8f} "
                   f"{worst:9.1e} {status:>18s} {rel:8.1e} {r_max:8.1e} {x_max:8.1e} "
@@ -200,11 +220,11 @@ def main() -> None:
     for gap_tol in (2e-8, None):
         d = h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, gp.nz2, weights=WEIGHTS, lyapunov_scale=0.7,
                           h2_strictly_proper=gp.h2_strictly_proper, condition=False,
-                          gap_tol=gap_tol, synthesizer=Synthesizer(store=None))
+                          gap_tol=gap_tol, decay_rate=floor, synthesizer=Synthesizer(store=None))
         c = d.info.certificate
         print(f"{'default' if gap_tol is None else f'{gap_tol:g}':>8s} {d.iterations:10d} "
               f"{c.primal:13.8f} {c.dual:13.8f}")
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])
