@@ -97,7 +97,8 @@ def bench_designs(runs: int) -> None:
 
     gp = generalized_plant(Reading())
     args = (gp.P, gp.nmeas, gp.ncon, gp.nz2)
-    kw = dict(h2_strictly_proper=gp.h2_strictly_proper)
+    # the notebooks' designs: the reading's decay-rate floor included
+    kw = dict(h2_strictly_proper=gp.h2_strictly_proper, decay_rate=gp.decay_rate)
     alphas = np.round(np.arange(1, 101) * 0.1, 1)
     a1 = np.round(np.linspace(0.0, 1.0, 21), 10)
 
