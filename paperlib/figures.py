@@ -24,8 +24,8 @@ whose data moves more between machines), and the figure is *drawn from the same 
 numbers*:
 :func:`rounded` rounds a table once, the notebook plots its columns, and
 :func:`save_figure` refuses data that is not already rounded to its ``digits``. So the
-picture shows exactly the stored numbers, and round-off below the stored digits changes neither the data nor the drawing.
-That suffices for the model figures (notebooks 01-02: byte-identical under both numerical
+picture shows exactly the stored numbers, and round-off below the stored digits changes
+neither the data nor the drawing. That suffices for the model figures (notebooks 01-02: byte-identical under both numerical
 environments of ``make test``), not for the LMI-design figures, whose numbers move between
 machines by about 3e-5 (:data:`paperlib.results.SPREAD`), which flips 6th digits. For those
 the rule of publication applies (:mod:`paperlib.reproduce`): a committed figure whose data the

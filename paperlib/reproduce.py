@@ -34,7 +34,8 @@ so that two runs give byte-identical files and ``git status`` stays clean.
 digits on another machine although no result changed. A committed figure (data and pictures),
 ``results.json`` or notebook that this run reproduces within the stale check's tolerances
 (:func:`paperlib.stale.reproduces`, :func:`paperlib.stale.notebook_reproduces`: checked cells'
-text identical) is therefore kept as it is, and the run says how many files it kept;
+text identical) is therefore kept as it is, and the run lists the kept files whose bytes it
+would have changed;
 ``--rewrite-all`` (``make reproduce REWRITE=1``) writes every file of the run instead.
 
 ``MPLBACKEND`` and ``PYTHONWARNINGS`` are removed from the kernels' environment (the first

@@ -233,9 +233,24 @@ def check(run_dir: Path, committed_dir: Path = FIGURES_DIR) -> list[str]:
 
 
 def file_problems(committed: Path, run: Path) -> list[str]:
-    """Differences of one record file (figure data or ``results.json``) beyond its tolerance.
+    r"""Differences of one record file (figure data or ``results.json``) beyond its tolerance.
 
     The tolerance is the one of the module docstring for the file's name (``committed.name``).
+
+    Raises
+    ------
+    FileNotFoundError, ValueError
+        A missing or unreadable file (not JSON, or a CSV with non-numbers).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> d = Path(tempfile.mkdtemp())
+    >>> _ = (d / "a").mkdir(), (d / "b").mkdir()
+    >>> _ = (d / "a" / "04_x.csv").write_text("g\n0.15\n")
+    >>> _ = (d / "b" / "04_x.csv").write_text("g\n0.16\n")
+    >>> file_problems(d / "a" / "04_x.csv", d / "b" / "04_x.csv")[0][:40]
+    "column 'g': 1 value(s) differ beyond 0.0"
     """
     name = committed.name
     if name == RESULTS_NAME:
@@ -363,6 +378,17 @@ def notebook_reproduces(committed: Path, run: Path) -> bool:
     notebook's figures (:func:`_rtol` of the figure files with its number prefix, e.g. 07's
     reading table holds the readings of 07_reading_search), :data:`MODEL_RTOL` for
     notebooks 01-02 and :data:`DESIGN_RTOL` otherwise. Embedded pictures are not compared.
+
+    Raises
+    ------
+    FileNotFoundError, nbformat.reader.NotJSONError
+        A missing or unreadable notebook.
+
+    Examples
+    --------
+    >>> notebook_reproduces(Path("notebooks/06_time_simulation.ipynb"),
+    ...                     Path("build/reproduce/notebooks/06_time_simulation.ipynb"))  # doctest: +SKIP
+    True
     """
     import nbformat
 
