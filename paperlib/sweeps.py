@@ -167,11 +167,9 @@ def _pack(P: Any) -> tuple:
 
 def _init_worker(packed: tuple, nmeas: int, ncon: int, nz2: int, kwargs: dict[str, Any],
                  design: Callable[..., Any]) -> None:
-    owner = _WORKER.pop("inherited", None)   # a forked worker's copy of the parent's
     try:
         _WORKER.update(P=unpack_statespace(packed), nmeas=nmeas, ncon=ncon, nz2=nz2,
-                       kwargs=kwargs, design=design,
-                       synthesizer=Synthesizer() if owner is None else owner)
+                       kwargs=kwargs, design=design, synthesizer=Synthesizer())
     except Exception as exc:  # noqa: BLE001 - a failing initializer makes multiprocessing
         _WORKER["init_error"] = exc   # respawn workers forever: the first task raises it
 
@@ -241,32 +239,21 @@ def _run_tasks(P: Any, nmeas: int, ncon: int, nz2: int,
                 if bar is not None:
                     bar.update(1)
         else:
-            method = START_METHOD if start_method is None else start_method
-            last = None
-            if method == "fork" and len(tasks) >= 2 * processes:
-                # compile before forking: the last point is designed here, and the forked
-                # workers inherit this synthesizer with its compiled problems and probes
-                # (otherwise each worker compiles and probes again); only for sweeps long
-                # enough that designing one point first costs little parallel time
-                owner = Synthesizer()
-                last = _evaluate(P, nmeas, ncon, nz2, *tasks[-1], kwargs, synthesizer=owner)
-                if bar is not None:
-                    bar.update(1)
-                _WORKER["inherited"] = owner
-            try:
-                pool = _pool(processes, len(tasks), _init_worker,
-                             (_pack(P), nmeas, ncon, nz2, kwargs, design_function), method)
-            finally:
-                _WORKER.pop("inherited", None)   # only the forked copies keep it
-            todo = tasks if last is None else tasks[:-1]
+            # no point is designed here first: each worker compiles its problems and probes
+            # on its own, in parallel (the same design: a fresh synthesizer gives the used
+            # one's result). Designing one point in the parent for the workers to inherit
+            # (until 2026-12-18) made that probe and solve serial. Measured on the beam's
+            # 20-point alpha sweep (alpha 0.1:0.5:9.6, shared probe): 8.05 s with the
+            # parent's point (1.6 s of it serial) against 12.49 s serial, 1.55x; without it
+            # 6.19 s against 11.53 s, 1.86x (the duplicated probe runs on the idle worker)
+            pool = _pool(processes, len(tasks), _init_worker,
+                         (_pack(P), nmeas, ncon, nz2, kwargs, design_function), start_method)
             with pool:
                 # imap keeps input order; chunksize 1 balances designs of unequal cost
-                for point in pool.imap(_worker_task, todo, chunksize=1):
+                for point in pool.imap(_worker_task, tasks, chunksize=1):
                     out.append(point)
                     if bar is not None:
                         bar.update(1)
-            if last is not None:
-                out.append(last)
     finally:
         if bar is not None:
             bar.close()

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 
 import control as ct
 import numpy as np
@@ -142,26 +143,29 @@ def test_input_validation():
 
 
 def _marking_design(P, nmeas, ncon, nz2, weights, lyapunov_scale, synthesizer=None, **kw):
-    """A 'design' whose status says whether its synthesizer had been used before."""
+    """A 'design' whose status names its process and whether its synthesizer was used before."""
     used = getattr(synthesizer, "used_before", False)
     synthesizer.used_before = True
 
     class D:
         gamma1_bound = gamma2_bound = gamma1 = gamma2 = 0.5
-        status = "inherited" if used else "fresh"
+        status = f"{os.getpid()}:{'used' if used else 'fresh'}"
         wall_time, solve_time = 0.01, 0.005
     return D()
 
 
-def test_forked_workers_inherit_the_compiled_synthesizer(monkeypatch):
-    """Compile before forking: the parent designs the last point, and every worker starts
-    from its synthesizer (compiled problems and probes) instead of a fresh one."""
+def test_every_point_is_designed_by_a_worker_on_its_own_synthesizer(monkeypatch):
+    """No point is designed in the parent (its probe would be serial time): each forked
+    worker starts from a fresh synthesizer and re-uses it for its later points."""
     monkeypatch.setattr(sweeps, "design_function", _marking_design)
     pts = sweeps.alpha_sweep(None, 1, 1, 1, [0.5, 1.0, 2.0, 4.0, 8.0], processes=2,
                              progress=False, start_method="fork")
     assert [p.parameter for p in pts] == [0.5, 1.0, 2.0, 4.0, 8.0]
-    assert [p.status for p in pts] == ["inherited"] * 4 + ["fresh"]
-    assert "inherited" not in sweeps._WORKER           # nothing kept in the parent
+    marks = [p.status.split(":") for p in pts]
+    assert str(os.getpid()) not in {pid for pid, _ in marks}
+    for pid in {pid for pid, _ in marks}:   # per worker, in the order it took its points
+        assert [m for q, m in marks if q == pid] == \
+            ["fresh"] + ["used"] * (sum(q == pid for q, _ in marks) - 1)
 
 
 def test_a_worker_that_cannot_start_fails_the_sweep_instead_of_hanging(monkeypatch):
