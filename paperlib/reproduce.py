@@ -355,8 +355,8 @@ def _reproduced(layout: Layout, staged: dict[Path, Path], notebooks: Sequence[Pa
     present = {t: s for t, s in staged.items() if t.exists()}
     data = [t for t in staged if t.suffix in (".csv", ".json") and t.parent == layout.figures]
     bad = {t.stem for t in data if t not in present or not reproduces(t, present[t])}
-    kept = {t for t in present if t.parent == layout.figures and t.stem not in bad
-            and t.stem in {d.stem for d in data}}
+    good = {t.stem for t in data} - bad
+    kept = {t for t in present if t.parent == layout.figures and t.stem in good}
     for nb in notebooks:
         own = [t for t in staged if t.parent == layout.figures and t.name[:2] == _prefix(nb)]
         if nb in present and all(t in kept for t in own) and \
