@@ -174,6 +174,27 @@ def _init_worker(packed: tuple, nmeas: int, ncon: int, nz2: int, kwargs: dict[st
         _WORKER["init_error"] = exc   # respawn workers forever: the first task raises it
 
 
+def _check_unpacks(packed: tuple) -> None:
+    """Unpack the plant here first, as every worker's initializer will: a plant that cannot be
+    unpacked fails the sweep before any worker starts.
+
+    A worker whose initializer fails raises in its first task (:func:`_check_worker`), and
+    the pool is then terminated with the exception; that teardown hung once in CI (pytest
+    under the two parallel environments of ``.ci/run``, 2026-12-18: the main thread waiting
+    on the pool's handler threads, no worker left), so the failure that can be detected
+    without a worker is detected here.
+
+    Raises
+    ------
+    RuntimeError
+        "a sweep worker could not start", from the unpacking error.
+    """
+    try:
+        unpack_statespace(packed)
+    except Exception as exc:  # noqa: BLE001 - any failure here is the workers' failure too
+        raise RuntimeError("a sweep worker could not start") from exc
+
+
 def _check_worker() -> None:
     """Raise the worker's initialisation error in its first task (then the sweep fails)."""
     if "init_error" in _WORKER:
@@ -246,8 +267,10 @@ def _run_tasks(P: Any, nmeas: int, ncon: int, nz2: int,
             # 20-point alpha sweep (alpha 0.1:0.5:9.6, shared probe): 8.05 s with the
             # parent's point (1.6 s of it serial) against 12.49 s serial, 1.55x; without it
             # 6.19 s against 11.53 s, 1.86x (the duplicated probe runs on the idle worker)
+            packed = _pack(P)
+            _check_unpacks(packed)
             pool = _pool(processes, len(tasks), _init_worker,
-                         (_pack(P), nmeas, ncon, nz2, kwargs, design_function), start_method)
+                         (packed, nmeas, ncon, nz2, kwargs, design_function), start_method)
             with pool:
                 # imap keeps input order; chunksize 1 balances designs of unequal cost
                 for point in pool.imap(_worker_task, tasks, chunksize=1):
@@ -527,8 +550,10 @@ def start_youla_sweep(P: Any, nmeas: int, ncon: int, nz2: int, alpha1_values: It
     if processes == 1 or len(tasks) <= 1:
         return PendingSweep(points=[_youla_point(P, nmeas, ncon, nz2, poles, a, design_kwargs)
                                     for a in tasks])
+    packed = _pack(P)
+    _check_unpacks(packed)
     pool = _pool(processes, len(tasks), _init_youla_worker,
-                 (_pack(P), nmeas, ncon, nz2, poles, design_kwargs), start_method)
+                 (packed, nmeas, ncon, nz2, poles, design_kwargs), start_method)
     return PendingSweep(pool, pool.map_async(_youla_worker, tasks, chunksize=1))
 
 

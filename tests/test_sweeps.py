@@ -169,12 +169,26 @@ def test_every_point_is_designed_by_a_worker_on_its_own_synthesizer(monkeypatch)
 
 
 def test_a_worker_that_cannot_start_fails_the_sweep_instead_of_hanging(monkeypatch):
-    """multiprocessing respawns a worker whose initializer raises, forever; the sweep's
-    workers keep the error and raise it in their first task, so the sweep fails."""
+    """multiprocessing respawns a worker whose initializer raises, forever; a plant that the
+    workers cannot unpack fails the sweep in the parent, before any worker starts."""
     def broken(packed):
         raise ValueError("cannot unpack")
 
     monkeypatch.setattr(sweeps, "unpack_statespace", broken)
+    started = []
+    monkeypatch.setattr(sweeps, "_pool", lambda *a, **k: started.append(a))
     with pytest.raises(RuntimeError, match="a sweep worker could not start"):
         sweeps.alpha_sweep(None, 1, 1, 1, [0.5, 1.0], processes=2, progress=False,
                            start_method="fork")
+    assert started == []
+
+
+def test_a_worker_whose_initializer_fails_raises_in_its_first_task(monkeypatch):
+    """The workers' own guard (for failures the parent cannot see first): the initializer
+    keeps the error and the first task raises it, instead of multiprocessing respawning the
+    worker forever. Called directly, without a pool."""
+    monkeypatch.setattr(sweeps, "unpack_statespace", lambda packed: 1 / 0)
+    monkeypatch.setattr(sweeps, "_WORKER", {})
+    sweeps._init_worker((), 1, 1, 1, {}, None)
+    with pytest.raises(RuntimeError, match="a sweep worker could not start"):
+        sweeps._worker_task((0.5, 0.6, 0.4, 0.5))
