@@ -355,9 +355,11 @@ def _cell_reproduces(a, b, rtol: float) -> bool:
     if a.cell_type != "code":
         return True
     oa, ob = a.get("outputs", []), b.get("outputs", [])
-    kinds = [(o.get("output_type"), o.get("name"), sorted(o.get("data", {}))) for o in oa]
-    if a.execution_count != b.execution_count or \
-            kinds != [(o.get("output_type"), o.get("name"), sorted(o.get("data", {}))) for o in ob]:
+
+    def kinds(outputs) -> list:
+        return [(o.get("output_type"), o.get("name"), sorted(o.get("data", {}))) for o in outputs]
+
+    if a.execution_count != b.execution_count or kinds(oa) != kinds(ob):
         return False
     checked = "NBVAL_CHECK_OUTPUT" in a.source
     for x, y in zip(oa, ob):
