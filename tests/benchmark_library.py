@@ -63,6 +63,8 @@ def _alarm(signum, frame):  # noqa: ARG001
 def run_problem(rec: dict, timeout: float | None = None, options: dict | None = None) -> dict:
     """Design one problem with the engine; the outcome with independent verification."""
     warnings.simplefilter("ignore")
+    import numpy as np
+
     from paperlib.errors import SynthesisError
     from paperlib.synthesis import h2syn_lmi, hinfsyn_lmi
     from tests.benchlib import load_plants
@@ -72,7 +74,8 @@ def run_problem(rec: dict, timeout: float | None = None, options: dict | None = 
     kind = rec["kind"]
     out = dict(plant=rec["plant"], kind=kind, nx=rec["nx"], reference=rec["reference"],
                settled=rec.get("settled", False), bound=None, engine_achieved=None,
-               achieved=None, rel=None, status="", error=None, untyped=False, stable=None)
+               achieved=None, rel=None, status="", error=None, untyped=False, stable=None,
+               exact=None, solver_level=None)
     fn = hinfsyn_lmi if kind == "hinf" else h2syn_lmi
     t0 = time.perf_counter()
     if timeout:
@@ -90,6 +93,10 @@ def run_problem(rec: dict, timeout: float | None = None, options: dict | None = 
     else:
         out["bound"] = d.gamma1_bound if kind == "hinf" else d.gamma2_bound
         out["engine_achieved"] = d.gamma1 if kind == "hinf" else d.gamma2
+        cert = d.info.certificate
+        out["solver_level"] = float(np.sqrt(max(cert.primal, 0.0)))
+        if cert.exact is not None:    # levels gamma of the exact bracket
+            out["exact"] = (float(np.sqrt(cert.exact.lower)), float(np.sqrt(cert.exact.upper)))
         K = d.K
         v = verify(plant, K.A, K.B, K.C, K.D, kind)
         out["stable"] = v["stable"]
@@ -202,8 +209,31 @@ def report(results: list[dict], total: float, out) -> dict:
             p(f"  {r['plant']} {r['kind']}: reference {_g(r['reference'])}, achieved "
               f"{_g(r['achieved'])} ({_pct(r['rel'])}), {r['status']}"
               f"{': ' + r['error'] if r['error'] else ''}")
+    _report_exact(results, p)
     return dict(n=n, within=len(within), fraction=frac, misses=len(misses),
                 serious=len(serious), errors=len(errors))
+
+
+def _report_exact(results: list[dict], p) -> None:
+    """The designs certified by the exact (two-Riccati) bracket: how many, where the solver's
+    own optimum stopped against it, and every contradiction with a verified level."""
+    exact = [r for r in results if r["exact"] is not None]
+    hinf = [r for r in results if r["kind"] == "hinf" and r["status"].startswith("design")]
+    p("")
+    p(f"exact optimum (two-Riccati bracket): {len(exact)} of {len(hinf)} H-inf designs")
+    if not exact:
+        return
+    excess = sorted(r["solver_level"] / r["exact"][1] - 1 for r in exact)
+    p(f"  solver's optimum above the exact one (as a level gamma): median "
+      f"{_pct(excess[len(excess) // 2])}, largest {_pct(excess[-1])}")
+    bad = [r for r in exact if r["achieved"] is not None
+           and r["exact"][0] > r["achieved"] * (1 + 1e-6)]
+    over = [r for r in exact if r["exact"][0] > r["reference"] * (1 + 1e-6)]
+    p(f"  lower end above the design's re-verified level (impossible): {len(bad)}; "
+      f"above the library's reference: {len(over)}")
+    for r in bad + over:
+        p(f"    {r['plant']}: bracket {_g(r['exact'][0])} .. {_g(r['exact'][1])}, achieved "
+          f"{_g(r['achieved'])}, reference {_g(r['reference'])}")
 
 
 def main(argv=None) -> int:

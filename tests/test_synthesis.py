@@ -408,15 +408,18 @@ def test_beam_mixed_limit_h2(gp, beam_h2):
 ], ids=["sgc_hinf", "sgc_mixed", "beam_hinf", "beam_mixed_fixed_x", "beam_mixed_x_and_y"])
 def test_conditioning_stays_within_relaxation(gp, beam_hinf, design, weights):
     """The conditioning point's certified objective alpha1 g1b^2 + alpha2 g2b^2 is at most
-    (1 + relax) times the optimum, as documented. Before the relaxed row was scaled, the
-    solver's feasibility tolerance (relative to trace X ~ 1e4 on the beam) let the beam's
-    H-inf level rise 0.41 % instead of 0.2 %."""
+    (1 + relax) times the optimum, as documented: the exact optimum where the certificate has
+    one (H-inf alone on a regular problem, here SGC's), else the solver's. Before the relaxed row was scaled, the solver's
+    feasibility tolerance (relative to trace X ~ 1e4 on the beam) let the beam's H-inf level
+    rise 0.41 % instead of 0.2 %."""
     d = design(gp, beam_hinf)
     dg = d.info
     assert dg.relax_used == pytest.approx(syn.SynthesisOptions().relax)
     objective = weights[0] * d.gamma1_bound ** 2 + weights[1] * (d.gamma2_bound or 0.0) ** 2
-    upper = dg.certificate.primal * (1 + dg.relax_used) * (1 + 1e-4)
-    assert dg.certificate.primal * (1 - 1e-4) <= objective <= upper
+    exact = dg.certificate.exact
+    optimum = dg.certificate.primal if exact is None else exact.upper
+    upper = optimum * (1 + dg.relax_used) * (1 + 1e-4)
+    assert optimum * (1 - 1e-4) <= objective <= upper
 
 
 def test_fixed_x_chord_bound():
@@ -607,11 +610,19 @@ def test_beam_riccati_trustworthy_at_large_shift(regularized_designs):
 
 
 def test_beam_regularization_limit(gp, beam_hinf, regularized_designs):
-    """On the original plant the LMI optimum is the limit as the regularization shrinks."""
-    levels = [regularized_designs[s][1].gamma1 for s in RICCATI_SHIFTS]
-    assert levels == sorted(levels)                         # shift 0.1 -> 1e-4: increasing
-    assert levels[-1] == pytest.approx(beam_hinf.gamma1, rel=1e-3)
-    assert abs(levels[-1] - beam_hinf.gamma1) < abs(levels[0] - beam_hinf.gamma1)
+    """The regularized beams are regular problems: each design carries the exact optimum
+    (two-Riccati bracket), which agrees with SLICOT's gamma and falls to its limit as the
+    shift shrinks (measured 0.1146984, 0.1146848, 0.1146839). The original plant is not regular
+    (no bracket); its LMI design stops above that limit (achieved 0.11511, +0.37 %). Before the exact optimum
+    anchored the conditioning stage, the LMI levels rose as the shift shrank (0.114779,
+    0.115258, 0.115532): where the solver stopped, not the optimum."""
+    exact = [np.sqrt(regularized_designs[s][1].info.certificate.exact.upper)
+             for s in RICCATI_SHIFTS]
+    for s, level in zip(RICCATI_SHIFTS, exact):
+        assert level == pytest.approx(regularized_designs[s][2], rel=1e-6)
+    assert exact == sorted(exact, reverse=True)                # shift 0.1 -> 1e-4: falling
+    assert beam_hinf.info.certificate.exact is None
+    assert beam_hinf.gamma1 >= exact[-1] * (1 - 1e-6)
 
 
 # --------------------------------------------------------------------------------------------

@@ -38,7 +38,9 @@ one compiled problem when they share a :class:`Synthesizer`.
 
 Modules, one per stage: :mod:`.options` (options and every tuning constant),
 :mod:`.preprocess` (checks and normalisation), :mod:`.lmis` (the LMIs), :mod:`.solver`
-(Clarabel, certificate, retries), :mod:`.scaling` (probe), :mod:`.conditioning`,
+(Clarabel, certificate, retries), :mod:`.riccati` (the exact H-inf optimum of regular
+problems, which certifies H-inf designs and anchors their conditioning stage),
+:mod:`.scaling` (probe), :mod:`.conditioning`,
 :mod:`.reconstruct`, :mod:`.engine` (:class:`Synthesizer`, the driver), :mod:`.records`
 (:class:`Design`, :class:`SynthesisInfo`, :class:`Certificate`, :class:`Scaling`),
 :mod:`.api` (the public functions) and :mod:`.store` (designs on disk, so a run computes
@@ -57,10 +59,10 @@ from ..errors import (InfeasibleError, NotStabilizableError, SolverError, Synthe
 from .api import h2hinfsyn_lmi, h2syn_lmi, hinfsyn_lmi
 from .engine import Synthesizer
 from .options import SynthesisOptions, lmilab_options
-from .records import Certificate, Design, Scaling, SynthesisInfo, mixed_index
+from .records import Certificate, Design, ExactOptimum, Scaling, SynthesisInfo, mixed_index
 from .store import DesignStore
 
-__all__ = ["Certificate", "Design", "DesignStore", "Scaling", "SynthesisInfo", "SynthesisOptions",
+__all__ = ["Certificate", "Design", "DesignStore", "ExactOptimum", "Scaling", "SynthesisInfo", "SynthesisOptions",
            "Synthesizer", "hinfsyn_lmi", "h2syn_lmi", "h2hinfsyn_lmi", "lmilab_options",
            "mixed_index", "SynthesisError", "SolverError", "InfeasibleError",
            "NotStabilizableError", "VerificationError"]

@@ -19,12 +19,13 @@ from ..errors import (InfeasibleError, NotStabilizableError, SolverError, Synthe
 from ..norms import verify
 from .conditioning import _candidates
 from .lmis import _base_structure, _FixedXProblem, _nh_zero, _Problem, _Structure, _values
-from .options import (AXIS_RTOL, CAP_RTOL, DECAY_FLOOR_RTOL, MIN_WEIGHT,
+from .options import (AXIS_RTOL, CAP_RTOL, DECAY_FLOOR_RTOL, EXACT_CHECK_RTOL, MIN_WEIGHT,
                       SynthesisOptions)
 from .preprocess import (_as_statespace, _check_stabilizable, _Plant, _prepare, _shifted,
                          _Spec)
 from .reconstruct import _exact_d2_zero, _reconstruct, _unscale_controller
-from .records import Certificate, Design, SynthesisInfo
+from .records import Certificate, Design, ExactOptimum, SynthesisInfo
+from .riccati import _exact_level
 from .scaling import _scaled_by_probe
 from .solver import SolveResult, _solve_with_retries
 from .store import DesignStore
@@ -164,6 +165,7 @@ class Synthesizer:
             # capped probe itself failed (Clarabel error) from the unscaled start
             pspec = dataclasses.replace(pspec, mu_max=None, c_mu=MIN_WEIGHT)
         pbase = _base_structure(pl, pspec, opts, nh_zero, d2_zero)
+        unprobed = pl
         pl, it0, ts0 = _scaled_by_probe(self, pl, pspec, pbase, opts)
         prob = self.problem(_Structure(conditioning=False, **base))
         values = _values(pl, spec, opts)
@@ -181,10 +183,12 @@ class Synthesizer:
         sol = prob.values()
         if spec.mu_max is not None:
             self._check_cap_respected(P, nmeas, ncon, spec, opts, sol, pl)
+        certificate, optimum = _with_exact(certificate, unprobed, spec, opts,
+                                           values["objective_unit"], att.result.primal)
         attempts: list[str] = []
         error: SynthesisError | None = None
         for cand in _candidates(self, sol, att.result.status, base, values,
-                                att.result.primal, opts, att.tol, attempts):
+                                optimum, opts, att.tol, attempts):
             iters, t_solve = iters + cand.iterations, t_solve + cand.solve_time
             if cand.sol is None:
                 continue
@@ -196,6 +200,7 @@ class Synthesizer:
                 attempts.append(f"relax {cand.relax:g}: {exc.status}")
                 error = exc
                 continue
+            design = _checked_exact(design, attempts)
             info = dataclasses.replace(design.info, attempts=tuple(attempts))
             return dataclasses.replace(design, iterations=iters, solve_time=t_solve,
                                        wall_time=time.perf_counter() - t_start, info=info)
@@ -307,6 +312,43 @@ def _certificate(res: SolveResult, spec: _Spec, tol: float, unit: float) -> Cert
     return Certificate(objective=spec.objective, primal=primal, dual=dual,
                        gap=(primal - dual) / scale, primal_residual=res.primal_residual,
                        dual_residual=res.dual_residual, status=res.status, solver_tol=tol)
+
+
+def _with_exact(certificate: Certificate, pl: _Plant, spec: _Spec, opts: SynthesisOptions,
+                unit: float, primal: float) -> tuple[Certificate, float]:
+    """The certificate with the exact optimum where it exists, and the conditioning stage's
+    reference objective in solver units (``unit`` converts to user units): the exact
+    bracket's upper end, else the solver's ``primal``.
+
+    The bracket is computed on ``pl`` before the probe's Lyapunov balancing
+    (:func:`~paperlib.synthesis.riccati._exact_level`): that balancing suits the LMI's
+    variables, not the Riccati solutions (on the beam with its inputs scaled by 1e3 it made
+    a zero eigenvalue of the control solution come out at -2.5e-6 of its norm, and the
+    bisection stopped 0.2 % above the optimum).
+    """
+    level = _exact_level(pl, spec, opts, certificate.primal)
+    if level is None:
+        return certificate, primal
+    exact = ExactOptimum(lower=level[0], upper=level[1],
+                         method="two-Riccati gamma-iteration (regular problem)")
+    return dataclasses.replace(certificate, exact=exact), level[1] / unit
+
+
+def _checked_exact(design: Design, attempts: list[str]) -> Design:
+    """``design`` without its exact optimum if the verified loop contradicts it.
+
+    No controller reaches a level below the exact bracket, so a verified achieved norm below
+    it (beyond round-off, :data:`~paperlib.synthesis.options.EXACT_CHECK_RTOL`) means the
+    Riccati tests misjudged the problem: the bracket is dropped (noted in ``attempts``)
+    rather than passed on as a false certificate.
+    """
+    exact = design.info.certificate.exact
+    if exact is None or design.gamma1 ** 2 >= exact.lower * (1 - EXACT_CHECK_RTOL):
+        return design
+    attempts.append(f"exact optimum dropped: the verified loop reaches gamma1 "
+                    f"{design.gamma1:.9g}, below its lower end {np.sqrt(exact.lower):.9g}")
+    cert = dataclasses.replace(design.info.certificate, exact=None)
+    return dataclasses.replace(design, info=dataclasses.replace(design.info, certificate=cert))
 
 
 def _finish(P, pl: _Plant, spec: _Spec, cand, opts: SynthesisOptions,

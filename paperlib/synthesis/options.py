@@ -70,6 +70,28 @@ RELAX_LADDER = (1e-2, 3e-2, 1e-1)   # conditioning relaxations tried after a fai
 #: gave +0.6 % / +0.3 %; with the default conditioning stage, 1e-4 gives +0.18 % / +0.17 %.
 DECAY_FLOOR_RTOL = 1e-4
 
+#: Exact H-inf optimum of regular problems (:mod:`paperlib.synthesis.riccati`): relative width
+#: of the bisection's bracket, and the relative thresholds of its tests. D12 (D21) counts as
+#: full column (row) rank when its smallest singular value exceeds RICCATI_RANK_RTOL times its
+#: largest; a Riccati solution is accepted when it is symmetric and its smallest eigenvalue is
+#: above -RICCATI_PSD_RTOL times its norm (a mode that w cannot reach gives an exact 0, seen as
+#: -8e-10 relative on the beam), its residual is below RICCATI_RESIDUAL_RTOL times its largest
+#: term, and its closed loop has every pole at Re p < -RICCATI_STABLE_RTOL max|p|. That last
+#: threshold is what refuses a problem that is not regular: on the beam without a decay-rate
+#: floor (a double integrator that w cannot reach, an invariant zero of w -> y at s = 0) the
+#: filter equation's closed loop had a pair at Re p = +-1.5e-9 max|p| that the solver split
+#: either way, and with 1e-10 some levels passed (a false bracket 0.06 % above a verified
+#: design); the slowest genuine pole of the beam with its 5e-3 rad/s floor is at -8.3e-6.
+RICCATI_RTOL = 1e-10
+RICCATI_RANK_RTOL = 1e-8
+RICCATI_PSD_RTOL = 1e-8
+RICCATI_RESIDUAL_RTOL = 1e-6
+RICCATI_STABLE_RTOL = 1e-7
+#: A verified achieved gamma1^2 below the exact bracket's lower end by more than this
+#: (relative) contradicts the bracket, which is then dropped (the achieved norm is computed
+#: to about 1e-9, :func:`paperlib.norms.hinf_norm`).
+EXACT_CHECK_RTOL = 1e-6
+
 FIXED_X_T0 = 0.2   # chord end t0 of the fixed-X margin, as a fraction of the smallest eig of X
 
 

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import control as ct
 
-__all__ = ["Certificate", "Design", "Scaling", "SynthesisInfo", "mixed_index"]
+__all__ = ["Certificate", "Design", "ExactOptimum", "Scaling", "SynthesisInfo", "mixed_index"]
 
 
 @dataclass(frozen=True)
@@ -52,6 +52,24 @@ class Scaling:
 
 
 @dataclass(frozen=True)
+class ExactOptimum:
+    """The LMI optimum bracketed by an exact method, independent of the solver's stopping point.
+
+    Attributes
+    ----------
+    lower, upper : float
+        Objective values (user units, as :attr:`Certificate.primal`): no controller reaches
+        ``lower``, and every level above ``upper`` is reachable. Relative width about 2e-10.
+    method : str
+        How the bracket was computed.
+    """
+
+    lower: float
+    upper: float
+    method: str
+
+
+@dataclass(frozen=True)
 class Certificate:
     """The optimisation stage's primal and dual objective, in the user's units.
 
@@ -69,8 +87,9 @@ class Certificate:
         (``-b0' z``, ``b0`` the margin-free constant term). It would bound the LMI optimum
         from below for an exactly dual-feasible point; Clarabel's is feasible only to its
         tolerance, and measured it was *above* an achieved value: by 1.9e-5 (SGC 1997
-        H-inf) and 0.3 % on the beam's H-inf problem, whose optimum is not attained, and on
-        the beam's mixed problem at lyapunov_scale 0.7 the dual of a solve stopped at
+        H-inf) and 0.3 % on the beam's H-inf problem, whose optimum is not attained (with
+        the default reading's decay-rate floor: 0.27 % above the exact optimum, ``exact``),
+        and on the beam's mixed problem at lyapunov_scale 0.7 the dual of a solve stopped at
         gap_tol 2e-8 (80 iterations) lay 0.9 % above the primal the default solve reached
         89 iterations later (``tests/benchmark_path_dependence.py``). On COMPleib's AC7
         (H-inf) the dual, as a level gamma, lay 3.4 % above a verified SLICOT controller's.
@@ -88,6 +107,14 @@ class Certificate:
         Solver status of the optimisation stage.
     solver_tol : float
         Tolerance the optimisation stage was solved to (after retries).
+    exact : ExactOptimum or None
+        The optimum bracketed by the two-Riccati gamma-iteration
+        (:mod:`paperlib.synthesis.riccati`), for H-inf alone on a regular problem (D12 of full
+        column rank, D21 of full row rank, the Riccati conditions holding at the solver's
+        level); None otherwise. Where it exists it is the certificate: a rigorous lower bound,
+        unlike ``dual``, and the conditioning stage's relaxation is measured from its upper
+        end, so the returned bound is a property of the problem, not of where the solver
+        stopped (on the beam the solver's primal lies 0.27 % above it).
     """
 
     objective: str
@@ -98,6 +125,12 @@ class Certificate:
     dual_residual: float
     status: str
     solver_tol: float
+    exact: ExactOptimum | None = None
+
+    @property
+    def lower_bound(self) -> float | None:
+        """A rigorous lower bound of the LMI optimum (the exact bracket's), or None."""
+        return None if self.exact is None else self.exact.lower
 
 
 @dataclass(frozen=True)

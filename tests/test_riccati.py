@@ -1,0 +1,204 @@
+"""The exact H-inf optimum of regular problems (paperlib.synthesis.riccati) and its use.
+
+Independent references: the SGC 1997 Example 7 optimum (9.5081, published), SLICOT's
+gamma-iteration (``sb10ad``, bisection to 1e-12) on random regular plants with and without a
+feedthrough D11, the exact scaling laws of the H-inf norm, and verified designs (no
+controller reaches a level below the optimum).
+"""
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import control as ct
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from slycot import sb10ad
+
+from paperlib.plant import Reading, generalized_plant
+from paperlib.synthesis import ExactOptimum, Synthesizer, hinfsyn_lmi, h2hinfsyn_lmi
+from paperlib.synthesis.engine import _checked_exact
+from paperlib.synthesis.riccati import hinf_optimum
+from test_synthesis import SGC_HINF, SGC_HINF_OPT, SGC_MIXED, random_plant
+
+#: Agreement with SLICOT's bisection (tolerance 1e-12), measured: 4e-11 .. 1e-10 relative on
+#: SGC 1997 and eight random plants.
+SLICOT_RTOL = 1e-8
+#: The bracket's relative width (RICCATI_RTOL 1e-10 on gamma, doubled by squaring).
+WIDTH_RTOL = 1e-9
+
+
+@pytest.fixture(autouse=True)
+def _quiet():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        yield
+
+
+def _parts(P: ct.StateSpace, ny: int = 1, nu: int = 1) -> tuple[np.ndarray, ...]:
+    A, B, C, D = (np.asarray(getattr(P, k), dtype=float) for k in "ABCD")
+    nz, nw = P.noutputs - ny, P.ninputs - nu
+    return (A, B[:, :nw], B[:, nw:], C[:nz], D[:nz, :nw], D[:nz, nw:], C[nz:], D[nz:, :nw])
+
+
+def _slicot(P: ct.StateSpace) -> float:
+    out = sb10ad(P.nstates, P.ninputs, P.noutputs, 1, 1, 1e100, np.asarray(P.A),
+                 np.asarray(P.B), np.asarray(P.C), np.asarray(P.D), job=1, gtol=1e-12)
+    return float(out[0])
+
+
+def _with_d11(seed: int, d11: float) -> ct.StateSpace:
+    P = random_plant(seed)
+    D = np.asarray(P.D).copy()
+    D[0, 0] = d11
+    return ct.ss(P.A, P.B, P.C, D)
+
+
+def test_sgc_optimum():
+    lo, hi = hinf_optimum(*_parts(SGC_HINF), upper=20.0)
+    assert lo < hi <= lo * (1 + WIDTH_RTOL)
+    assert hi == pytest.approx(SGC_HINF_OPT, abs=1e-4)
+    assert hi == pytest.approx(_slicot(SGC_HINF), rel=SLICOT_RTOL)
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), d11=st.sampled_from([0.0, 0.3, 0.6]))
+def test_agrees_with_slicot_on_random_plants(seed, d11):
+    P = _with_d11(seed, d11)
+    try:
+        ref = _slicot(P)
+    except Exception:   # noqa: BLE001  SLICOT's own failures are not this test's subject
+        return
+    bracket = hinf_optimum(*_parts(P), upper=2.0 * ref + 1.0)
+    assert bracket is not None
+    assert bracket[0] <= ref * (1 + SLICOT_RTOL) and bracket[1] >= ref * (1 - SLICOT_RTOL)
+
+
+@pytest.mark.parametrize("what", ["w", "z", "x", "t"])
+@pytest.mark.parametrize("c", [1e-6, 1e6])
+def test_exact_scaling_laws(what, c):
+    """w or z scaled by c scales the optimum by c; a state or time scaling leaves it."""
+    A, B1, B2, C1, D11, D12, C2, D21 = _parts(_with_d11(1, 0.3))
+    base = hinf_optimum(A, B1, B2, C1, D11, D12, C2, D21, upper=1e3)[1]
+    if what == "w":
+        args, f = (A, c * B1, B2, C1, c * D11, D12, C2, c * D21), c
+    elif what == "z":
+        args, f = (A, B1, B2, c * C1, c * D11, c * D12, C2, D21), c
+    elif what == "x":
+        T = np.diag(np.logspace(0, np.log10(c), A.shape[0]))
+        Ti = np.linalg.inv(T)
+        args, f = (Ti @ A @ T, Ti @ B1, Ti @ B2, C1 @ T, D11, D12, C2 @ T, D21), 1.0
+    else:
+        args, f = (c * A, c * B1, c * B2, C1, D11, D12, C2, D21), 1.0
+    lo, hi = hinf_optimum(*args, upper=1e3 * f)
+    assert hi / f == pytest.approx(base, rel=1e-8)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_ill_conditioned_coordinates_give_the_optimum_or_nothing(seed):
+    """A random similarity with cond(T) = 1e4 leaves the optimum unchanged to the accuracy
+    such coordinates allow (round-off in the Riccati solutions grows like cond(T)^2; measured
+    up to 4.9e-7 over these seeds, against 1e-10 in the plants' own coordinates); where it
+    makes a Riccati solution look indefinite, no bracket is claimed rather than a wrong one."""
+    A, B1, B2, C1, D11, D12, C2, D21 = _parts(_with_d11(seed, 0.3 * (seed % 2)))
+    base = hinf_optimum(A, B1, B2, C1, D11, D12, C2, D21, upper=1e3)[1]
+    rng = np.random.default_rng(seed)
+    U, _ = np.linalg.qr(rng.standard_normal(A.shape))
+    V, _ = np.linalg.qr(rng.standard_normal(A.shape))
+    T = U @ np.diag(np.logspace(0, 4, A.shape[0])) @ V
+    Ti = np.linalg.inv(T)
+    out = hinf_optimum(Ti @ A @ T, Ti @ B1, Ti @ B2, C1 @ T, D11, D12, C2 @ T, D21, upper=1e3)
+    assert out is None or out[1] == pytest.approx(base, rel=2e-6)
+
+
+def test_no_answer_where_the_conditions_do_not_apply():
+    A, B1, B2, C1, D11, D12, C2, D21 = _parts(SGC_HINF)
+    assert hinf_optimum(A, B1, B2, C1, D11, D12, C2, 0 * D21, upper=20.0) is None   # D21 = 0
+    assert hinf_optimum(A, B1, B2, C1, D11, 0 * D12, C2, D21, upper=20.0) is None   # D12 = 0
+    assert hinf_optimum(*_parts(SGC_HINF), upper=9.0) is None       # upper below the optimum
+    with pytest.raises(ValueError, match="upper"):
+        hinf_optimum(*_parts(SGC_HINF), upper=float("nan"))
+
+
+def test_unshifted_beam_is_not_claimed():
+    """The beam without a decay-rate floor is not regular (its double integrator cannot be
+    reached from w): the conditions fail at the level the LMI reaches, so no bracket."""
+    gp = generalized_plant(Reading())
+    assert hinf_optimum(*_parts(gp.P_hinf, gp.nmeas, gp.ncon), upper=0.1152) is None
+
+
+def test_unshifted_beam_design_claims_no_bracket():
+    """In the engine's normalised coordinates the same plant's filter equation has a closed-loop
+    pair at Re p = +-1.5e-9 max|p| (the axis zero split by round-off); it must count as no
+    solution. With a threshold of 1e-10 some levels passed and the design carried a bracket
+    whose lower end lay above a verified design's level (0.115107 against 0.115089)."""
+    gp = generalized_plant(Reading())
+    d = hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon, synthesizer=Synthesizer(store=None))
+    assert d.info.certificate.exact is None
+
+
+def test_sgc_design_is_certified_and_anchored():
+    """SGC 1997: the H-inf design carries the exact bracket; its bound is the bracket's upper
+    end relaxed by ``relax`` (conditioning anchored there), its achieved level not below it."""
+    d = hinfsyn_lmi(SGC_HINF, 1, 1)
+    ex = d.info.certificate.exact
+    assert isinstance(ex, ExactOptimum)
+    assert np.sqrt(ex.upper) == pytest.approx(_slicot(SGC_HINF), rel=SLICOT_RTOL)
+    assert d.info.certificate.lower_bound == ex.lower
+    assert ex.lower <= d.info.certificate.primal * (1 + 1e-9)
+    assert d.gamma1 ** 2 >= ex.lower * (1 - 1e-9)
+    assert d.gamma1_bound ** 2 <= ex.upper * (1 + d.info.relax_used) * (1 + 1e-7)
+
+
+def test_mixed_and_capped_designs_have_no_exact_bracket():
+    d = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(0.5, 0.5))
+    assert d.info.certificate.exact is None
+    assert d.info.certificate.lower_bound is None
+
+
+@pytest.mark.parametrize("scale", [1e-6, 1e6])
+def test_beam_bound_is_a_property_of_the_problem(scale):
+    """The beam's H-inf design (decay-rate floor of the default reading) with every exogenous
+    input scaled: the exact bracket and the returned bound scale by the factor to 1e-7. The
+    solver's own optimum moved by 1.1e-3 under the same scaling (``BEAM_SCALE_RTOL`` in
+    test_engine)."""
+    gp, gs = generalized_plant(Reading()), generalized_plant(Reading(h2_input_scale=scale))
+    kw = dict(decay_rate=gp.decay_rate, synthesizer=Synthesizer(store=None))
+    base = hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon, **kw)
+    d = hinfsyn_lmi(gs.P_hinf, gs.nmeas, gs.ncon, **kw)
+    assert d.info.certificate.exact.upper / scale ** 2 == pytest.approx(
+        base.info.certificate.exact.upper, rel=1e-8)
+    assert d.gamma1_bound / scale == pytest.approx(base.gamma1_bound, rel=1e-7)
+
+
+def test_beam_bound_is_insensitive_to_round_off():
+    """A random relative 1e-12 perturbation of the beam's data moves the exact optimum and
+    the returned bound by less than 1e-7 (the solver's optimum moved by 1.4e-3 under 1e-15,
+    issue #10)."""
+    gp = generalized_plant(Reading())
+    P = gp.P_hinf
+    rng = np.random.default_rng(7)
+    Pp = ct.ss(*(np.asarray(M) * (1 + 1e-12 * rng.standard_normal(np.shape(M)))
+                 for M in (P.A, P.B, P.C, P.D)))
+    kw = dict(decay_rate=gp.decay_rate, synthesizer=Synthesizer(store=None))
+    a, b = hinfsyn_lmi(P, 1, 1, **kw), hinfsyn_lmi(Pp, 1, 1, **kw)
+    assert b.info.certificate.exact.lower == pytest.approx(a.info.certificate.exact.lower,
+                                                           rel=1e-8)
+    assert b.gamma1_bound == pytest.approx(a.gamma1_bound, rel=1e-7)
+
+
+def test_a_contradicted_bracket_is_dropped():
+    """A verified level below the bracket's lower end would mean the Riccati tests misjudged
+    the problem: the engine drops the bracket and says so instead of returning it."""
+    d = hinfsyn_lmi(SGC_HINF, 1, 1)
+    ex = d.info.certificate.exact
+    wrong = ExactOptimum(lower=ex.lower * 1.01, upper=ex.upper * 1.01, method=ex.method)
+    cert = dataclasses.replace(d.info.certificate, exact=wrong)
+    bad = dataclasses.replace(d, info=dataclasses.replace(d.info, certificate=cert))
+    notes: list[str] = []
+    kept = _checked_exact(bad, notes)
+    assert kept.info.certificate.exact is None
+    assert notes and "dropped" in notes[0]
+    assert _checked_exact(d, []).info.certificate.exact == ex
