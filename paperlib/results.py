@@ -16,9 +16,9 @@ that its measured spread between numerical environments supports (:data:`SPREAD`
 :func:`digits`): the last stored digit is at least ten times the spread. The spread is
 measured by ``tests/benchmark_spread.py`` (default environment against OpenBLAS's Prescott
 kernel with numpy's SIMD dispatch reduced to its baseline and one thread) and by
-``tests/benchmark_perturbation.py``. The H-inf optimum alone keeps two digits (it is not
-attained: the solver's stopping point moves it); that is the honest precision of this
-engine, not a formatting choice.
+``tests/benchmark_perturbation.py``. The H-inf design alone keeps three digits: its bound is
+measured from the exact optimum (to 7e-8), but its achieved norm, the conditioning point's,
+moves by 3.7e-5; that is the honest precision of this engine, not a formatting choice.
 """
 from __future__ import annotations
 
@@ -40,18 +40,19 @@ RESULTS_NAME = "results.json"
 
 #: Largest relative spread of each recorded quantity (over its bound and achieved value),
 #: measured on the engine of the synthesis subpackage, with the default reading's decay-rate
-#: floor, by two benchmarks, the larger kept (2026-12-17):
+#: floor, by two benchmarks, the larger kept (2026-12-17; H-inf 2026-12-18):
 #: ``tests/benchmark_spread.py`` under the default OpenBLAS kernel against
 #: OPENBLAS_CORETYPE=Prescott with numpy's SIMD dispatch at its baseline and one thread
-#: (hinf 3.0e-5, h2 4.4e-6, mixed 1.7e-5 / 2.5e-5 / 3.0e-5, scaled 4.6e-6 / 2.3e-5 / 2.2e-5),
+#: (hinf 1.6e-6, h2 4.4e-6, mixed 1.7e-5 / 2.5e-5 / 3.0e-5, scaled 4.6e-6 / 2.3e-5 / 2.2e-5),
 #: and ``tests/benchmark_perturbation.py`` (plant data times 1 + 1e-10 N(0, 1), 10 seeds:
-#: hinf 2.2e-4, h2 6.3e-6; the mixed and scaled designs as recorded, without the
-#: conditioning stage: levels 3.0e-5 and 2.3e-5, indices 3.9e-5 and 3.0e-5). The H-inf
-#: optimum is not attained (a controller pole escapes as the solver goes on), so it keeps
-#: the largest spread. Before the floor and the tight conditioning stage these were 5e-4 to
+#: hinf 3.7e-5 (bound 7.1e-8, achieved 3.7e-5), h2 6.3e-6; the mixed and scaled designs as
+#: recorded, without the conditioning stage: levels 3.0e-5 and 2.3e-5, indices 3.9e-5 and
+#: 3.0e-5). The H-inf bound is measured from the exact optimum
+#: (:mod:`paperlib.synthesis.riccati`); before that it moved with the solver's stopping point
+#: (2.2e-4, two digits). Before the floor and the tight conditioning stage these were 5e-4 to
 #: 4.4e-3. scaled.alpha is a grid value (step 0.1).
 SPREAD: dict[str, float] = {
-    "hinf_alone.gamma1": 2.2e-4,
+    "hinf_alone.gamma1": 3.7e-5,
     "h2_alone.gamma2": 6.3e-6,
     "mixed.gamma1": 3.0e-5,
     "mixed.gamma2": 3.0e-5,
@@ -66,25 +67,46 @@ SPREAD: dict[str, float] = {
     # floor and kept as a conservative bound; its peaks are printed with it
     "loops.peak": 9.1e-2,
 }
+#: Spread of the quantities as the calibration and the reading search compute them
+#: (:data:`paperlib.calibration.FIT_OPTIONS`: the optimisation stage's bounds, without the
+#: conditioning stage), where it is larger than :data:`SPREAD`. Only the H-inf level differs:
+#: notebook 03 records a conditioned design, whose bound is measured from the exact optimum,
+#: while a fit design's bound is the solver's own stopping point (3.7e-4 on gamma1^2 under the
+#: 1e-10 perturbation of ``tests/benchmark_perturbation.py``, the optimum column: 1.9e-4 on
+#: gamma1).
+FIT_SPREAD: dict[str, float] = {"hinf_alone.gamma1": 1.9e-4}
 #: Spread assumed for a quantity not in :data:`SPREAD` (three digits).
 DEFAULT_SPREAD = 1e-4
 #: The last stored digit is at least this many times the spread.
 SPREAD_MARGIN = 10.0
 
 
-def digits(name: str) -> int:
-    """Significant digits stored for quantity ``name``: the last digit >= 10 x its spread.
+def spread(name: str, fit: bool = False) -> float:
+    """Measured relative spread of quantity ``name`` (:data:`SPREAD`; with ``fit``, as the
+    calibration computes it, :data:`FIT_SPREAD`; :data:`DEFAULT_SPREAD` if unknown).
+
+    Examples
+    --------
+    >>> spread("hinf_alone.gamma1") < spread("hinf_alone.gamma1", fit=True)
+    True
+    """
+    value = SPREAD.get(name, DEFAULT_SPREAD)
+    return max(value, FIT_SPREAD.get(name, 0.0)) if fit else value
+
+
+def digits(name: str, fit: bool = False) -> int:
+    """Significant digits stored for quantity ``name``: the last digit >= 10 x its spread
+    (:func:`spread`; ``fit`` for the calibration's values).
 
     A value with d significant digits is resolved to at worst 10^-d relative (leading digit
     9), so d = floor(-log10(SPREAD_MARGIN x spread)), at least 1.
 
     Examples
     --------
-    >>> digits("h2_alone.gamma2"), digits("scaled.alpha")
-    (4, 1)
+    >>> digits("h2_alone.gamma2"), digits("scaled.alpha"), digits("hinf_alone.gamma1", fit=True)
+    (4, 1, 2)
     """
-    spread = SPREAD.get(name, DEFAULT_SPREAD)
-    return max(1, math.floor(-math.log10(SPREAD_MARGIN * spread)))
+    return max(1, math.floor(-math.log10(SPREAD_MARGIN * spread(name, fit))))
 
 
 #: Significant digits of the stored relative deviation from the paper (fewer where the
@@ -95,17 +117,17 @@ DEVIATION_DIGITS = 2
 GRID_QUANTITIES = ("scaled.alpha",)
 
 
-def spread_rtol(*names: str) -> float:
+def spread_rtol(*names: str, fit: bool = False) -> float:
     """Relative uncertainty to print values of the kind of quantities ``names`` with:
-    :data:`SPREAD_MARGIN` times their largest :data:`SPREAD` (:data:`DEFAULT_SPREAD` if
-    unknown).
+    :data:`SPREAD_MARGIN` times their largest :func:`spread` (``fit`` for values computed as
+    the calibration computes them).
 
     Examples
     --------
     >>> spread_rtol("hinf_alone.gamma1") == SPREAD_MARGIN * SPREAD["hinf_alone.gamma1"]
     True
     """
-    return SPREAD_MARGIN * max(SPREAD.get(n, DEFAULT_SPREAD) for n in names)
+    return SPREAD_MARGIN * max(spread(n, fit) for n in names)
 
 
 def format_uncertain(x: float, err: float, signed: bool = False) -> str:
@@ -147,7 +169,7 @@ def format_uncertain(x: float, err: float, signed: bool = False) -> str:
     return shown(x, 1)
 
 
-def deviation(name: str, ours: float) -> float:
+def deviation(name: str, ours: float, fit: bool = False) -> float:
     """(ours - paper) / |paper| from the unrounded value, stored as :func:`rounded_deviation`.
 
     Examples
@@ -156,10 +178,10 @@ def deviation(name: str, ours: float) -> float:
     -0.37
     """
     paper = get(name).value
-    return rounded_deviation(name, (float(ours) - paper) / abs(paper))
+    return rounded_deviation(name, (float(ours) - paper) / abs(paper), fit)
 
 
-def rounded_deviation(name: str, d: float) -> float:
+def rounded_deviation(name: str, d: float, fit: bool = False) -> float:
     """Relative deviation ``d`` of quantity ``name`` as stored: :data:`DEVIATION_DIGITS`
     significant digits, and no more decimals than the spread of ``name`` supports.
 
@@ -181,18 +203,18 @@ def rounded_deviation(name: str, d: float) -> float:
         return d
     decimals = DEVIATION_DIGITS - 1 - math.floor(math.log10(abs(d)))
     if name not in GRID_QUANTITIES:
-        err = SPREAD_MARGIN * abs(1.0 + d) * SPREAD.get(name, DEFAULT_SPREAD)
+        err = SPREAD_MARGIN * abs(1.0 + d) * spread(name, fit)
         decimals = min(decimals, math.floor(-math.log10(err)))
     return float(round(d, max(decimals, 0)))
 
 
-def _round(x: float | None, name: str) -> float | None:
+def _round(x: float | None, name: str, fit: bool = False) -> float | None:
     if x is None:
         return None
     x = float(x)
     if not math.isfinite(x):
         raise ValueError(f"results.json cannot store a non-finite number ({x}) for {name}")
-    return float(f"{x:.{digits(name) - 1}e}")
+    return float(f"{x:.{digits(name, fit) - 1}e}")
 
 
 def results_path() -> Path:
@@ -402,7 +424,8 @@ def record_calibrated(structure: str, reading: dict[str, Any],
         stored as they are).
     bound, achieved : dict
         Quantity name (:data:`TABLE_QUANTITIES`) -> LMI bound / achieved norm at the fit;
-        stored with :func:`digits` of each quantity.
+        stored with :func:`digits` of each quantity as the calibration computes it
+        (``fit=True``).
     deviations : dict
         Quantity name -> the fit's relative deviation (scaled.alpha: the flat-band deviation
         of :class:`paperlib.calibration.AlphaResult`), two digits.
@@ -431,10 +454,11 @@ def record_calibrated(structure: str, reading: dict[str, Any],
         b, a, d = bound.get(name), achieved.get(name), deviations.get(name)
         if b is None or d is None:
             raise ValueError(f"the calibrated record needs {name} (bound and deviation)")
-        rows[name] = {"paper": get(name).value, "ours": _round(b, name),
-                      "bound": _round(b, name), "achieved": _round(a, name),
-                      "digits": digits(name),
-                      "deviation": rounded_deviation(name, d)}
+        rows[name] = {"paper": get(name).value, "ours": _round(b, name, fit=True),
+                      "bound": _round(b, name, fit=True),
+                      "achieved": _round(a, name, fit=True),
+                      "digits": digits(name, fit=True),
+                      "deviation": rounded_deviation(name, d, fit=True)}
     for k, v in ratios.items():
         if v is None or not math.isfinite(v):
             raise ValueError(f"ratio {k} = {v!r} cannot be stored")

@@ -34,7 +34,7 @@ from pathlib import Path
 
 from .figures import DATA_DIGITS, figure_digits
 from .paths import FIGURES_DIR, REPO_ROOT
-from .results import RESULTS_NAME, SPREAD_MARGIN, DEFAULT_SPREAD, SPREAD
+from .results import RESULTS_NAME, SPREAD_MARGIN, spread
 
 __all__ = ["MODEL_RTOL", "DESIGN_RTOL", "compare_columns", "check", "file_problems",
            "reproduces", "notebook_reproduces", "text_reproduces", "main"]
@@ -140,7 +140,7 @@ def _results_problems(committed: Path, run: Path) -> list[str]:
         if name not in old or name not in new:
             problems.append(f"{name} only in the {'run' if name in new else 'committed record'}")
             continue
-        rtol = SPREAD_MARGIN * SPREAD.get(name, DEFAULT_SPREAD)
+        rtol = SPREAD_MARGIN * spread(name)
         for field in ("ours", "bound", "achieved"):
             a, b = old[name].get(field), new[name].get(field)
             if not _close(a, b, max(abs(a or 0.0), abs(b or 0.0)) or 1.0, rtol):
@@ -177,7 +177,7 @@ def _calibrated_problems(old: Mapping | None, new: Mapping | None) -> list[str]:
             problems.append(f"calibrated.{name} only in the "
                             f"{'run' if name in nq else 'committed record'}")
             continue
-        rtol = SPREAD_MARGIN * SPREAD.get(name, DEFAULT_SPREAD)
+        rtol = SPREAD_MARGIN * spread(name, fit=True)
         for field in ("ours", "bound"):
             a, b = oq[name].get(field), nq[name].get(field)
             if not _close(a, b, max(abs(a or 0.0), abs(b or 0.0)) or 1.0, rtol):

@@ -13,24 +13,29 @@ nearest unperturbed one, relative to its magnitude) and, for the scaled design (
 06's controller), the step metrics of the nominal beam. Issue #10's goal: < 1e-6 for bounds
 and norms, < 1e-4 for poles, < 1e-3 for step metrics.
 
-Measured 2026-12-17 on 2 cores, default OpenBLAS. Before (3 seeds, no floor, conditioning
-stage at 1e-6 / gap 1e-2) and now (10 seeds, floor 5e-3 rad/s, conditioning at 1e-9 / 1e-8):
+Measured on 2 cores, default OpenBLAS. Before (3 seeds, no floor, conditioning stage at 1e-6 /
+gap 1e-2), 2026-12-17 (10 seeds, floor 5e-3 rad/s, conditioning at 1e-9 / 1e-8) and
+2026-12-18 (10 seeds; the H-inf design's conditioning stage measured from the exact optimum
+of :mod:`paperlib.synthesis.riccati`; the other designs are unchanged):
 
-=======  =================  =================  =================  ===========  ==================
-design   optimum            bounds             achieved           poles        step overshoot
-=======  =================  =================  =================  ===========  ==================
-hinf     4.3e-4 -> 3.7e-4   2.9e-4 -> 1.9e-4   3.8e-4 -> 2.2e-4   0.18 -> 0.37
-h2       2.0e-4 -> 9.9e-6   1.2e-4 -> 5.0e-6   6.9e-5 -> 6.3e-6   0.091 -> 0.042
-mixed    9.1e-5 -> 3.9e-5   7.0e-4 -> 2.2e-5   1.0e-3 -> 2.9e-5   0.068 -> 0.022
-scaled   7.7e-5 -> 3.0e-5   2.5e-3 -> 1.9e-5   5.0e-3 -> 7.2e-5   0.37 -> 0.11  0.19 -> 9.9e-3
-=======  =================  =================  =================  ===========  ==================
+=======  =========================  =========================  =========================  ==================  ==================
+design   optimum                    bounds                     achieved                   poles               step overshoot
+=======  =========================  =========================  =========================  ==================  ==================
+hinf     4.3e-4 -> 3.7e-4 -> 3.7e-4  2.9e-4 -> 1.9e-4 -> 7.1e-8  3.8e-4 -> 2.2e-4 -> 3.7e-5  0.18 -> 0.37 -> 0.84
+h2       2.0e-4 -> 9.9e-6           1.2e-4 -> 5.0e-6           6.9e-5 -> 6.3e-6           0.091 -> 0.042
+mixed    9.1e-5 -> 3.9e-5           7.0e-4 -> 2.2e-5           1.0e-3 -> 2.9e-5           0.068 -> 0.022
+scaled   7.7e-5 -> 3.0e-5           2.5e-3 -> 1.9e-5           5.0e-3 -> 7.2e-5           0.37 -> 0.11        0.19 -> 9.9e-3
+=======  =========================  =========================  =========================  ==================  ==================
 
-The goal is not met. What remains is the optimum's own spread, which the conditioning stage's
-relaxed row passes on: the solver stops where its residuals, relative to the iterate's size
-(trace X ~ 1e4 .. 1e6 in the scaled coordinates), meet its tolerance, and where the infimum
-is not attained (H-inf: a controller pole escapes to infinity as the solver goes on) that
-stopping point is not a smooth function of the data. The floor holds the slow closed-loop
-pair that used to drift to the origin; the fast escaping pole is not held.
+The goal is not met. The H-inf bound now is a property of the problem; the optimum column
+is still the solver's own stopping point (the certificate's primal), 0.27 % above the exact
+optimum on the beam. What remains elsewhere is the optimum's own spread, which the
+conditioning stage's relaxed row passes on: the solver stops where its residuals, relative
+to the iterate's size (trace X ~ 1e4 .. 1e6 in the scaled coordinates), meet its tolerance,
+and where the infimum is not attained (H-inf: a controller pole escapes to infinity as the
+solver goes on) that stopping point is not a smooth function of the data. The floor holds
+the slow closed-loop pair that used to drift to the origin; the fast escaping pole is not
+held (the H-inf poles column is its largest pole's relative change).
 """
 from __future__ import annotations
 
