@@ -117,11 +117,12 @@ def _stabilising(A, B, Q, R, S) -> tuple[np.ndarray | None, str]:
     return X, "ok"
 
 
-def _achievable(nd: _Normalised, gamma: float, nu: int, ny: int) -> str:
+def _achievable(nd: _Normalised, gamma: float, nu: int, ny: int) -> tuple[str, float | None]:
     """Conditions (ii)-(iv) at level ``gamma`` (the caller checks (i)).
 
-    Returns "achievable", or the first condition that fails: "no solution" or "indefinite"
-    (a Riccati equation, (ii) or (iii)), "coupling" ((iv)).
+    Returns ("achievable", c), or the first condition that fails: ("no solution", None) or
+    ("indefinite", None) (a Riccati equation, (ii) or (iii)), ("coupling", c) ((iv)); c is
+    rho(X Y) / gamma^2 - 1 where both solutions exist (negative where achievable).
     """
     A, B1, B2, C1, C2, D11 = nd.A, nd.B1, nd.B2, nd.C1, nd.C2, nd.D11
     nz, nw = D11.shape
@@ -131,12 +132,13 @@ def _achievable(nd: _Normalised, gamma: float, nu: int, ny: int) -> str:
     R = D1.T @ D1 - np.diag([g2] * nw + [0.0] * nu)
     X, why = _stabilising(A, np.hstack([B1, B2]), C1.T @ C1, R, C1.T @ D1)
     if X is None:
-        return why
+        return why, None
     Rt = Dd1 @ Dd1.T - np.diag([g2] * nz + [0.0] * ny)
     Y, why = _stabilising(A.T, np.vstack([C1, C2]).T, B1 @ B1.T, Rt, B1 @ Dd1.T)
     if Y is None:
-        return why
-    return "achievable" if float(np.abs(np.linalg.eigvals(X @ Y)).max()) < g2 else "coupling"
+        return why, None
+    c = float(np.abs(np.linalg.eigvals(X @ Y)).max()) / g2 - 1.0
+    return ("achievable" if c < 0 else "coupling"), c
 
 
 def hinf_optimum(A, B1, B2, C1, D11, D12, C2, D21, upper: float
@@ -205,6 +207,11 @@ def hinf_optimum(A, B1, B2, C1, D11, D12, C2, D21, upper: float
 def _bracket(nd: _Normalised, nu: int, ny: int, upper: float) -> tuple[float, float] | None:
     """:func:`hinf_optimum` on normalised data.
 
+    The bracket [lo, hi] (hi achievable, lo not) shrinks by the Illinois variant of regula
+    falsi on the coupling measure c = rho(X Y) / gamma^2 - 1 where it is known at both ends
+    (the optimum is where it crosses 0 when the coupling condition is the one that binds), and
+    by bisection otherwise: about 10 tests instead of 35 on the beam and SGC.
+
     A bracket whose lower end fails by an indefinite Riccati solution is not returned: the
     stabilising solution stays positive semidefinite as the level falls until it ceases to
     exist (it escapes to infinity), so a small negative eigenvalue at a finite solution is
@@ -212,16 +219,27 @@ def _bracket(nd: _Normalised, nu: int, ny: int, upper: float) -> tuple[float, fl
     the bisection 0.2 % above the optimum).
     """
     lo, hi = _feedthrough_floor(nd, nu, ny), upper
-    if not (hi > lo and _achievable(nd, hi, nu, ny) == "achievable"):
+    outcome, c_hi = _achievable(nd, hi, nu, ny) if hi > lo else ("floor", None)
+    if outcome != "achievable":
         return None
-    why = "floor"
+    why, c_lo, side = "floor", None, 0
     while hi - lo > RICCATI_RTOL * hi:
         mid = 0.5 * (lo + hi)
-        outcome = _achievable(nd, mid, nu, ny)
+        if c_lo is not None:                 # regula falsi, kept inside the bracket
+            guess = hi - c_hi * (hi - lo) / (c_hi - c_lo)
+            margin = 0.01 * (hi - lo)
+            mid = min(max(guess, lo + margin), hi - margin)
+        outcome, c = _achievable(nd, mid, nu, ny)
         if outcome == "achievable":
-            hi = mid
+            hi, c_hi = mid, c
+            if side == 1 and c_lo is not None:
+                c_lo *= 0.5                  # Illinois: the end kept twice in a row is halved
+            side = 1
         else:
-            lo, why = mid, outcome
+            lo, c_lo, why = mid, c, outcome
+            if side == -1 and c_lo is not None:
+                c_hi *= 0.5
+            side = -1
     return None if why == "indefinite" else (lo, hi)
 
 
