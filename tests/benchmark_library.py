@@ -23,7 +23,12 @@ read as a Python literal, e.g. ``--option io_scale=False --option solver_tol=1e-
 measure how an option moves the whole library.
 
 Measured 2026-12-17 (2 cores, default OpenBLAS): defaults 149 / 156 within 0.5 %, 3 serious
-failures (AC7 H-inf +3.2 %, FS H2 +2.2 %, ROC2 H-inf +14.8 %). Without the input/output and
+failures (AC7 H-inf +3.2 %, FS H2 +2.2 %, ROC2 H-inf +14.8 %). 2026-12-18, with the exact
+H-inf optimum of :mod:`paperlib.synthesis.riccati`: the same 149 / 156 and the same three
+(AC7 +3.4 %, FS +2.7 %, ROC2 +14.9 %: none is a regular problem, D12 or D21 is rank
+deficient); 11 of the 92 H-inf designs carry the exact bracket, none contradicted by a
+re-verified level or a reference, and the solver's own optimum lay a median 0.001 %, at most
+0.11 % above it (``tests/benchlib/last_run.txt``). Without the input/output and
 exogenous scaling (``io_scale=False``) those three came out at +0.30 %, +2.4 % and +0.34 %,
 but the library as a whole got worse (134 / 156 = 85.9 % within 0.5 %, FS H2 still serious)
 and so did the beam's designs (H-inf bound 0.11541 against 0.11509, mixed (0.6, 0.4)
