@@ -169,6 +169,28 @@ def format_uncertain(x: float, err: float, signed: bool = False) -> str:
     return shown(x, 1)
 
 
+def decade(x: float) -> str:
+    """The decade ``x`` lies in, "1e{k} .. 1e{k+1}" with k = floor(log10 x): how notebooks print
+    solver figures that move by factors between machines (cond(I - XY), margins, fastest
+    controller poles). Rounding log10 instead flipped the beam's H-inf conditioning margin
+    (0.0030 .. 0.0044 under 1e-10 perturbations) between "1e-3" and "1e-2".
+
+    Raises
+    ------
+    ValueError
+        ``x`` not a finite number > 0.
+
+    Examples
+    --------
+    >>> decade(0.0044), decade(894.0)
+    ('1e-3 .. 1e-2', '1e2 .. 1e3')
+    """
+    if not (math.isfinite(x) and x > 0):
+        raise ValueError(f"x = {x!r} is out of range: allowed a finite number > 0")
+    k = math.floor(math.log10(x))
+    return f"1e{k} .. 1e{k + 1}"
+
+
 def deviation(name: str, ours: float, fit: bool = False) -> float:
     """(ours - paper) / |paper| from the unrounded value, stored as :func:`rounded_deviation`.
 
