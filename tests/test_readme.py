@@ -1,6 +1,7 @@
 """The README's "Paper vs. ours" table is exactly results.markdown_table() of figures/results.json."""
 from pathlib import Path
 
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -55,3 +56,38 @@ def test_stored_deviation_resolution_covers_ten_times_its_spread(name, d):
     spread = results.SPREAD.get(name, results.DEFAULT_SPREAD)
     assert 10.0 ** -decimals >= results.SPREAD_MARGIN * abs(1 + d) * spread * (1 - 1e-12)
     assert abs(stored - d) <= 0.5 * 10.0 ** -decimals * (1 + 1e-9)
+
+
+@given(st.sampled_from(sorted(set(results.TABLE_QUANTITIES) - set(results.GRID_QUANTITIES))),
+       st.floats(-0.95, 3.0).filter(lambda d: abs(d) > 1e-9))
+def test_fit_deviation_resolution_covers_the_fit_spread(name, d):
+    """The calibration's values (``fit=True``) are resolved to their own spread: for the H-inf
+    level, the solver's stopping point (FIT_SPREAD), not the conditioned design's."""
+    stored = results.rounded_deviation(name, d, fit=True)
+    text = repr(stored)
+    decimals = len(text.split(".")[1]) if "." in text and "e" not in text else 0
+    spread = max(results.SPREAD.get(name, results.DEFAULT_SPREAD),
+                 results.FIT_SPREAD.get(name, 0.0))
+    assert 10.0 ** -decimals >= results.SPREAD_MARGIN * abs(1 + d) * spread * (1 - 1e-12)
+
+
+def test_calibrated_block_stores_the_fit_digits(tmp_path):
+    """record_calibrated stores the H-inf level with the fit's digits (2), the README's
+    default-reading table with the conditioned design's (3)."""
+    names = results.TABLE_QUANTITIES
+    bound = {n: 0.2345678 for n in names}
+    path = tmp_path / "results.json"
+    results.record_calibrated("D_k free", {}, bound, dict(bound), {n: 0.01 for n in names},
+                              {"gamma1": 1.3, "gamma2": 1.3}, [], path=path)
+    row = results.load(path)["calibrated"]["quantities"]["hinf_alone.gamma1"]
+    assert row["digits"] == results.digits("hinf_alone.gamma1", fit=True) == 2
+    assert row["bound"] == 0.23
+    assert results.digits("hinf_alone.gamma1") == 3
+
+
+def test_decade_is_the_floor_of_log10():
+    assert results.decade(0.0030) == results.decade(0.0044) == "1e-3 .. 1e-2"
+    assert results.decade(1e3) == "1e3 .. 1e4" and results.decade(999.0) == "1e2 .. 1e3"
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="x = "):
+            results.decade(bad)
