@@ -11,11 +11,11 @@ D12 = [0; I], D21 = [0, I]):
 (iv)  rho(X Y) < gamma^2.
 
 The full-order LMI problem of the engine (H-inf alone) has the same infimum (Gahinet &
-Apkarian 1994), so bisection on (i)-(iv) brackets the LMI optimum independently of where an
+Apkarian 1994), so a bracketing search on (i)-(iv) gives the LMI optimum independently of where an
 interior-point solver stops. That matters where the infimum is not attained: on the beam the
 Lyapunov variables grow without bound towards it (modes that w cannot reach make the filter
 solution Y singular, and the LMI's X is its inverse), and Clarabel stopped 0.27 % above it in
-gamma^2 while its own dual claimed a gap of 1e-9.
+gamma^2 while its own dual claimed a gap of 4e-7.
 
 The data are normalised first: time scaled (s = w0 s'), w and z scaled to unit size, then
 orthogonal transformations of z and w (which leave every H-inf norm unchanged) and invertible
@@ -145,7 +145,8 @@ def hinf_optimum(A, B1, B2, C1, D11, D12, C2, D21, upper: float
                  ) -> tuple[float, float] | None:
     """Bracket (lower, upper) of the H-inf optimum over all stabilising LTI controllers.
 
-    Bisection on the two-Riccati conditions (module docstring) to a relative width of
+    A bracketing search on the two-Riccati conditions (module docstring; regula falsi with
+    bisection, :func:`_bracket`) to a relative width of
     :data:`~paperlib.synthesis.options.RICCATI_RTOL`: at ``upper`` the conditions hold (a
     controller reaches any level above it), at ``lower`` they fail (no controller reaches it).
 
@@ -155,7 +156,7 @@ def hinf_optimum(A, B1, B2, C1, D11, D12, C2, D21, upper: float
         Generalized plant (D22 = 0), paper eq. (22) in python-control's naming.
     upper : float
         A level known to be achievable (e.g. a verified design's, or the LMI solver's); the
-        bisection starts there. Required: on a plant that is not regular (e.g. the beam
+        search starts there. Required: on a plant that is not regular (e.g. the beam
         without its decay-rate shift, a double integrator that w cannot reach) the
         conditions fail at every level up to 317, far above what controllers achieve, so a
         bracket searched from above would claim a false lower bound; a start that is known
