@@ -71,7 +71,7 @@ RELAX_LADDER = (1e-2, 3e-2, 1e-1)   # conditioning relaxations tried after a fai
 DECAY_FLOOR_RTOL = 1e-4
 
 #: Exact H-inf optimum of regular problems (:mod:`paperlib.synthesis.riccati`): relative width
-#: of the bisection's bracket, and the relative thresholds of its tests. D12 (D21) counts as
+#: of the bracket, and the relative thresholds of its tests. D12 (D21) counts as
 #: full column (row) rank when its smallest singular value exceeds RICCATI_RANK_RTOL times its
 #: largest; a Riccati solution is accepted when it is symmetric and its smallest eigenvalue is
 #: above -RICCATI_PSD_RTOL times its norm (a mode that w cannot reach gives an exact 0, seen as

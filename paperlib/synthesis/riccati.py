@@ -248,7 +248,7 @@ def _exact_level(pl, spec, opts, objective: float) -> tuple[float, float] | None
     """Bracket of the H-inf optimum's objective gamma1^2 (user units), or None.
 
     ``pl`` is the engine's normalised plant (:class:`~paperlib.synthesis.preprocess._Plant`),
-    ``objective`` the optimisation stage's primal gamma1^2 (user units); the bisection starts
+    ``objective`` the optimisation stage's primal gamma1^2 (user units); the search starts
     at its level times ``1 + verify_rtol``. Only for the problems whose LMI optimum is the
     two-Riccati optimum: H-inf alone, full order, D_K free, no variable radius.
     """
