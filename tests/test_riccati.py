@@ -24,8 +24,9 @@ from paperlib.synthesis.riccati import hinf_optimum
 from test_synthesis import SGC_HINF, SGC_HINF_OPT, SGC_MIXED, random_plant
 
 #: Agreement with SLICOT's bisection (tolerance 1e-12), measured: 4e-11 .. 1e-10 relative on
-#: SGC 1997 and eight random plants.
-SLICOT_RTOL = 1e-8
+#: SGC 1997 and eight random plants; over 1800 random plants (seeds 0-599, three D11) all
+#: within 1e-8 but one plant (seed 243, optimum 2e5, SLICOT's rcond 2.7e-9) at 1e-7.
+SLICOT_RTOL = 1e-6
 #: The bracket's relative width (RICCATI_RTOL 1e-10 on gamma, doubled by squaring).
 WIDTH_RTOL = 1e-9
 
@@ -43,10 +44,16 @@ def _parts(P: ct.StateSpace, ny: int = 1, nu: int = 1) -> tuple[np.ndarray, ...]
     return (A, B[:, :nw], B[:, nw:], C[:nz], D[:nz, :nw], D[:nz, nw:], C[nz:], D[nz:, :nw])
 
 
-def _slicot(P: ct.StateSpace) -> float:
+#: SLICOT's gamma is trusted where its own condition estimates (``rcond``) are above this: on
+#: random plant 2400 (rcond 1e-16) it returned 2.50006 while its own loop reached 2.5420 and
+#: the LMI solver's optimum, independent of this module, was 2.5228 (the bracket's value).
+SLICOT_RCOND_MIN = 1e-10
+
+
+def _slicot(P: ct.StateSpace, rcond: bool = False):
     out = sb10ad(P.nstates, P.ninputs, P.noutputs, 1, 1, 1e100, np.asarray(P.A),
                  np.asarray(P.B), np.asarray(P.C), np.asarray(P.D), job=1, gtol=1e-12)
-    return float(out[0])
+    return (float(out[0]), float(np.min(out[9]))) if rcond else float(out[0])
 
 
 def _with_d11(seed: int, d11: float) -> ct.StateSpace:
@@ -68,12 +75,29 @@ def test_sgc_optimum():
 def test_agrees_with_slicot_on_random_plants(seed, d11):
     P = _with_d11(seed, d11)
     try:
-        ref = _slicot(P)
+        ref, rcond = _slicot(P, rcond=True)
     except Exception:   # noqa: BLE001  SLICOT's own failures are not this test's subject
+        return
+    if rcond < SLICOT_RCOND_MIN:      # SLICOT's gamma not trustworthy here (see the constant)
         return
     bracket = hinf_optimum(*_parts(P), upper=2.0 * ref + 1.0)
     assert bracket is not None
     assert bracket[0] <= ref * (1 + SLICOT_RTOL) and bracket[1] >= ref * (1 - SLICOT_RTOL)
+
+
+def test_where_slicot_is_ill_conditioned_the_lmi_solver_agrees():
+    """Random plant 2400: SLICOT's bisection returns 2.50006 with rcond 1e-16 and its own loop
+    reaches 2.5420; the bracket says 2.52279 (the filter equation's Hamiltonian has eigenvalues
+    on the axis below it). The LMI solver's own optimum (the certificate's primal, computed
+    without this module) lies within 1e-4 of the bracket, and the verified design not below it."""
+    P = _with_d11(2400, 0.0)
+    _, rcond = _slicot(P, rcond=True)
+    assert rcond < SLICOT_RCOND_MIN
+    d = hinfsyn_lmi(P, 1, 1, synthesizer=Synthesizer(store=None))
+    ex = d.info.certificate.exact
+    assert np.sqrt(ex.upper) == pytest.approx(2.52279, rel=1e-5)
+    assert ex.lower <= d.info.certificate.primal <= ex.upper * (1 + 1e-4)
+    assert d.gamma1 ** 2 >= ex.lower * (1 - 1e-9)
 
 
 @pytest.mark.parametrize("what", ["w", "z", "x", "t"])
