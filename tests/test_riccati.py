@@ -70,7 +70,8 @@ def test_sgc_optimum():
     assert hi == pytest.approx(_slicot(SGC_HINF), rel=SLICOT_RTOL)
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=12, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 10_000), d11=st.sampled_from([0.0, 0.3, 0.6]))
 def test_agrees_with_slicot_on_random_plants(seed, d11):
     P = _with_d11(seed, d11)
