@@ -33,9 +33,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from .preprocess import _auto_time_scale
+from .lmis import _plant_values
 from .options import (RICCATI_PSD_RTOL, RICCATI_RANK_RTOL, RICCATI_RESIDUAL_RTOL, RICCATI_RTOL,
-                      RICCATI_STABLE_RTOL)
+                      RICCATI_STABLE_RTOL, SynthesisOptions)
+from .preprocess import _auto_time_scale, _Plant, _Spec
 
 __all__ = ["hinf_optimum"]
 
@@ -244,7 +245,8 @@ def _bracket(nd: _Normalised, nu: int, ny: int, upper: float) -> tuple[float, fl
     return None if why == "indefinite" else (lo, hi)
 
 
-def _exact_level(pl, spec, opts, objective: float) -> tuple[float, float] | None:
+def _exact_level(pl: _Plant, spec: _Spec, opts: SynthesisOptions, objective: float
+                 ) -> tuple[float, float] | None:
     """Bracket of the H-inf optimum's objective gamma1^2 (user units), or None.
 
     ``pl`` is the engine's normalised plant (:class:`~paperlib.synthesis.preprocess._Plant`),
@@ -255,7 +257,6 @@ def _exact_level(pl, spec, opts, objective: float) -> tuple[float, float] | None
     if (spec.nz2 or not spec.nz_inf or spec.mu_max is not None or opts.strictly_proper
             or opts.variable_radius is not None or not objective > 0):
         return None
-    from .lmis import _plant_values
     v = _plant_values(pl, spec)
     cols = list(spec.columns("inf", v["B1"].shape[1]))
     f = pl.level_factor("inf")          # normalised level mu = f gamma1^2
