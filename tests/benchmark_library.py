@@ -100,6 +100,7 @@ def run_problem(rec: dict, timeout: float | None = None, options: dict | None = 
         out["engine_achieved"] = d.gamma1 if kind == "hinf" else d.gamma2
         cert = d.info.certificate
         out["solver_level"] = float(np.sqrt(max(cert.primal, 0.0)))
+        out["defect"] = cert.dual_defect
         if cert.exact is not None:    # levels gamma of the exact bracket
             out["exact"] = (float(np.sqrt(cert.exact.lower)), float(np.sqrt(cert.exact.upper)))
         K = d.K
@@ -166,6 +167,8 @@ def report(results: list[dict], total: float, out) -> dict:
     p("-" * len(hdr))
     for r in results:
         flag = "" if r["settled"] else "  [reference not settled]"
+        if r.get("defect") is not None:
+            flag += f"  [dual defect {r['defect']:.1e}]"
         p(f"{r['plant']:<10} {r['kind']:<4} {r['nx']:>3} {_g(r['reference']):>12} "
           f"{_g(r['bound']):>12} {_g(r['engine_achieved']):>12} {_g(r['achieved']):>12} "
           f"{_pct(r['rel']):>9} {r['time']:>6.1f}s  {r['status']}{flag}")

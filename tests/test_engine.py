@@ -122,6 +122,33 @@ def test_certificate_below_riccati_level():
     assert c.primal >= c.dual * (1 - 1e-9)
 
 
+def test_dual_defect_of_the_beam_designs_is_small():
+    """The certificate's dual defect (r'x at the solver's own primal point, relative to the
+    objective) on the beam's H-inf, H2 and mixed designs: measured at most 1e-6."""
+    gp = generalized_plant(Reading())
+    kw = dict(decay_rate=gp.decay_rate)
+    designs = (hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon, **kw),
+               h2syn_lmi(gp.P_h2, gp.nmeas, gp.ncon, h2_strictly_proper=True, **kw),
+               h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, gp.nz2, weights=(0.6, 0.4),
+                             h2_strictly_proper=True, **kw))
+    for d in designs:
+        assert 0.0 <= d.info.certificate.dual_defect < 1e-5
+
+
+def test_inconsistent_certificate_is_refused():
+    """The beam with a high-pass W_u = 0.001 (1 + s/50) / (1 + s/5000) at lyapunov_scale 0.7:
+    before the dual-defect check the engine returned a verified design whose dual value
+    (0.0855, "gap 4.7e-5") lay 2.2x above the objective of another verified design (0.0390,
+    margin 1e-7), and 0.0725 under a second numerical environment; its dual defect is
+    6e-3 to 1.3e-2 in both. It is refused with a typed error instead."""
+    W_u = ct.tf([0.001 / 50.0, 0.001], [1.0 / 5000.0, 1.0])
+    gp = generalized_plant(Reading(), weights={"W_u": W_u})
+    with pytest.raises(SolverError, match="certificate is inconsistent") as err:
+        h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, gp.nz2, weights=(0.6, 0.4),
+                      lyapunov_scale=0.7, decay_rate=gp.decay_rate, h2_strictly_proper=True)
+    assert err.value.status == "inconsistent_certificate"
+
+
 def test_nonbinding_cap_is_the_free_design():
     """hinf_max far above the optimum: the same design as without a cap (weight 1e-6 on
     gamma1^2). A cap of 1e6 once made the beam's design fail verification after 28 s."""

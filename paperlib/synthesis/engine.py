@@ -27,7 +27,7 @@ from .reconstruct import _exact_d2_zero, _reconstruct, _unscale_controller
 from .records import Certificate, Design, ExactOptimum, SynthesisInfo
 from .riccati import _exact_level
 from .scaling import _scaled_by_probe
-from .solver import SolveResult, _solve_with_retries
+from .solver import SolveResult, _defect_check, _solve_with_retries
 from .store import DesignStore
 
 __all__ = ["Synthesizer"]
@@ -171,6 +171,7 @@ class Synthesizer:
         values = _values(pl, spec, opts)
         try:
             att = _solve_with_retries(prob, values, opts, "optimisation")
+            _defect_check(att.result)
         except SolverError as exc:
             if spec.mu_max is not None:
                 self._check_cap_feasible(P, nmeas, ncon, spec, opts)
@@ -311,7 +312,8 @@ def _certificate(res: SolveResult, spec: _Spec, tol: float, unit: float) -> Cert
     scale = abs(primal) if primal != 0 else 1.0
     return Certificate(objective=spec.objective, primal=primal, dual=dual,
                        gap=(primal - dual) / scale, primal_residual=res.primal_residual,
-                       dual_residual=res.dual_residual, status=res.status, solver_tol=tol)
+                       dual_residual=res.dual_residual, dual_defect=float(res.dual_defect),
+                       status=res.status, solver_tol=tol)
 
 
 def _with_exact(certificate: Certificate, pl: _Plant, spec: _Spec, opts: SynthesisOptions,

@@ -103,6 +103,11 @@ class Certificate:
         ``(primal - dual) / |primal|``.
     primal_residual, dual_residual : float
         Clarabel's relative primal and dual residuals at the returned point.
+    dual_defect : float
+        ``|r' x| / max(|primal|, |dual|)``, ``r`` the dual point's residual, x the primal
+        point: where it is not small against ``gap``, the dual value is not even consistent
+        at the solver's own point (:func:`~paperlib.synthesis.solver._dual_defect`; a solve
+        above :data:`~paperlib.synthesis.options.DUAL_DEFECT_RTOL` is refused).
     status : str
         Solver status of the optimisation stage.
     solver_tol : float
@@ -123,6 +128,7 @@ class Certificate:
     gap: float
     primal_residual: float
     dual_residual: float
+    dual_defect: float
     status: str
     solver_tol: float
     exact: ExactOptimum | None = None

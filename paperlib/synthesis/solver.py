@@ -15,7 +15,7 @@ import cvxpy as cp
 import numpy as np
 
 from ..errors import InfeasibleError, SolverError
-from .options import RETRY_REGULARIZATION, RETRY_TOLERANCES, SynthesisOptions
+from .options import DUAL_DEFECT_RTOL, RETRY_REGULARIZATION, RETRY_TOLERANCES, SynthesisOptions
 
 #: Parameters of the compiled problems that are LMI margins (zero in the certificate's dual).
 MARGIN_PARAMETERS = ("eps", "eps_x")
@@ -27,7 +27,9 @@ class SolveResult:
 
     ``primal`` and ``dual`` are the problem's objective at the primal point and the
     Lagrangian value of the margin-free LMIs at the dual point (minimisation problems; None
-    for maximisations, whose dual the engine does not use).
+    for maximisations, whose dual the engine does not use). ``dual_defect`` is
+    ``|r' x| / max(|primal|, |dual|, 1)`` with ``r = A' z + c`` the dual point's residual and x
+    the primal point (:func:`_dual_defect`; None where ``dual`` is None).
     """
 
     status: str
@@ -37,6 +39,7 @@ class SolveResult:
     dual: float | None
     primal_residual: float
     dual_residual: float
+    dual_defect: float | None = None
 
 
 def _settings(opts: SynthesisOptions) -> dict[str, Any]:
@@ -69,13 +72,32 @@ def _clarabel_solve(problem: cp.Problem, params: dict, values: dict[str, Any],
     except cp.error.SolverError as exc:
         raise SolverError("Clarabel stopped with an internal numerical failure",
                           status="solver_error") from exc
-    primal = dual = None
+    primal = dual = defect = None
     minimise = isinstance(problem.objective, cp.Minimize)
     if minimise and raw.z is not None and problem.value is not None:
         primal = float(problem.value)
         dual = _margin_free_dual(problem, params, values, np.asarray(raw.z), settings)
+        defect = _dual_defect(data, np.asarray(raw.x), np.asarray(raw.z), primal, dual)
     return SolveResult(str(problem.status), int(raw.iterations), float(raw.solve_time),
-                       primal, dual, float(raw.r_prim), float(raw.r_dual))
+                       primal, dual, float(raw.r_prim), float(raw.r_dual), defect)
+
+
+def _dual_defect(data: dict, x: np.ndarray, z: np.ndarray, primal: float,
+                 dual: float) -> float:
+    """``|r' x| / max(|primal|, |dual|, 1)``, ``r = A' z + c``: how far the dual value's claim
+    fails at the solver's own primal point (solver units, normalised as Clarabel's gap is).
+
+    For ``min c'x`` s.t. ``b - A x`` in K and z in the dual cone,
+    ``c'x = r'x - b'z + z's``, so ``-b'z`` bounds every feasible ``c'x`` from below only
+    where ``r'x >= 0`` (exactly for ``r = 0``). Clarabel's ``r`` is small relative to the data,
+    but x is as large as trace(X) (1e4-1e5 on the beam), and ``r'x`` can dwarf the gap: on the
+    beam's designs it is at most 1e-6 of the objective, on the high-pass-W_u beam problem at
+    lyapunov_scale 0.7 (W_u corner at 5000 rad/s) 6e-3, and that solve's dual lay 2.2x above a
+    verified design's objective (:data:`~paperlib.synthesis.options.DUAL_DEFECT_RTOL`).
+    A small defect is necessary, not sufficient: ``r'x`` is taken at one x only.
+    """
+    r = data["A"].T @ z + data["c"]
+    return float(abs(r @ x) / max(abs(primal), abs(dual), 1.0))
 
 
 def _margin_free_dual(problem: cp.Problem, params: dict, values: dict, z: np.ndarray,
@@ -104,6 +126,27 @@ def _status_check(status: str, opts: SynthesisOptions, stage: str) -> None:
     if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
         raise InfeasibleError(f"the LMIs of the {stage} stage are infeasible", status=status)
     raise SolverError(f"the {stage} stage did not reach an accurate optimum", status=status)
+
+
+def _defect_check(res: SolveResult) -> None:
+    """Refuse an optimum whose dual value is contradicted at its own primal point.
+
+    Applied to the accepted optimisation solve only, not to each retry: on the benchmark
+    library, moving on to looser settings after a large defect returned worse designs
+    (COMPleib's NN6 H-inf +2.2 % instead of +1.0 % above its reference).
+
+    Raises
+    ------
+    SolverError
+        ``res.dual_defect`` above :data:`~paperlib.synthesis.options.DUAL_DEFECT_RTOL`
+        (status "inconsistent_certificate").
+    """
+    if res.dual_defect is not None and res.dual_defect > DUAL_DEFECT_RTOL:
+        raise SolverError(
+            f"the optimisation stage stopped at a point whose certificate is inconsistent: "
+            f"the dual residual term r'x is {res.dual_defect:.2g} of the objective (allowed "
+            f"{DUAL_DEFECT_RTOL:g}), so its dual value bounds nothing",
+            status="inconsistent_certificate")
 
 
 @dataclass(frozen=True)
