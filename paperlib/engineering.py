@@ -48,6 +48,13 @@ __all__ = ["Reduction", "hankel_singular_values", "balanced_reduction", "LoopMar
 #: of the H-inf norm; the bound itself is exact in exact arithmetic).
 REDUCTION_BOUND_RTOL = 1e-6
 
+#: Weight of the mean log magnitude added to the minimax objective of
+#: :func:`fit_cover_weight` with a penalty. The minimax leaves the weight free wherever it is
+#: not active (below the crossover, where |T| ~ 1 and the error is small), and the search
+#: then stopped anywhere there: on the notebook-09 envelope the fitted |W_T(j 0.1)| was 0.15
+#: on one machine and 0.43 on another, and the robust design's gamma1 0.4 and 0.8.
+COVER_TIE_BREAK = 1e-3
+
 #: Log-spaced points per decade of the margin grid (plus local points around every lightly
 #: damped pole and zero, see :func:`_margin_grid`).
 GRID_PER_DECADE = 200
@@ -778,7 +785,9 @@ def fit_cover_weight(omega, bound, order: int = 4, margin: float = 1.25, penalty
     def cost(x):
         mag = shape(x, wc)[0]
         g = np.max(tc / mag)
-        value = np.log(np.max(g * mag * pc)) if pc is not None else np.mean(np.log(g * mag))
+        value = np.mean(np.log(g * mag))
+        if pc is not None:   # minimax, the mean log magnitude as a tie-break (COVER_TIE_BREAK)
+            value = np.log(np.max(g * mag * pc)) + COVER_TIE_BREAK * value
         # rounded to 10 digits so that last-bit differences of exp/log between numerical
         # environments do not change the comparisons of the search (and hence its path)
         return float(f"{value:.10g}")

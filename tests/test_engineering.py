@@ -209,6 +209,21 @@ def test_fit_cover_weight_with_penalty_and_notch():
         eng.fit_cover_weight(w, bound, penalty=-penalty)
 
 
+def test_fit_cover_weight_tie_break_hugs_the_bound():
+    """The bound is itself a 2-section lead weight, so W = bound attains the minimax optimum
+    max(bound |T|) (W >= bound pointwise); the minimax alone leaves W free where |T| is small
+    (measured without the tie-break: up to 4.2x above the bound). With the tie-break the fit
+    is the bound to 1 % everywhere and the objective the optimum to 1e-6."""
+    w = np.logspace(-1, 3, 400)
+    s = 1j * w
+    bound = 0.1 * np.abs((1 + s / 2.0) / (1 + s / 200.0)) ** 2
+    T = np.abs(1.0 / (1 + s / 5.0 + (s / 5.0) ** 2 / 2))
+    cw = eng.fit_cover_weight(w, bound, order=3, margin=1.0, penalty=T)
+    mag = np.abs(np.asarray(cw.W(1j * w)).ravel())
+    assert np.all(mag >= bound * (1 - 1e-9)) and np.max(mag / bound) < 1.01
+    assert cw.objective == pytest.approx(np.max(bound * T), rel=1e-6)
+
+
 def test_generalized_plant_weight_override():
     from paperlib.plant import Reading, generalized_plant
 
