@@ -136,16 +136,14 @@ def test_dual_defect_of_the_beam_designs_is_small():
 
 
 def test_inconsistent_certificate_is_refused():
-    """The beam with a high-pass W_u = 0.001 (1 + s/50) / (1 + s/5000) at lyapunov_scale 0.7:
-    before the dual-defect check the engine returned a verified design whose dual value
-    (0.0855, "gap 4.7e-5") lay 2.2x above the objective of another verified design (0.0390,
-    margin 1e-7), and 0.0725 under a second numerical environment; its dual defect is
-    6e-3 to 1.3e-2 in both. It is refused with a typed error instead."""
-    W_u = ct.tf([0.001 / 50.0, 0.001], [1.0 / 5000.0, 1.0])
-    gp = generalized_plant(Reading(), weights={"W_u": W_u})
+    """COMPleib's FS, H2: before the dual-defect check the engine returned a verified design
+    2.65 % above the library's verified reference (17240 against 16795) with a certified
+    gap below 1e-6; its dual defect is 0.08-0.11 (both numerical environments). It is refused
+    with a typed error instead."""
+    from tests.benchlib import load_plants
+    plant = load_plants()["FS"]
     with pytest.raises(SolverError, match="certificate is inconsistent") as err:
-        h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, gp.nz2, weights=(0.6, 0.4),
-                      lyapunov_scale=0.7, decay_rate=gp.decay_rate, h2_strictly_proper=True)
+        h2syn_lmi(plant.statespace(), plant.ny, plant.nu)
     assert err.value.status == "inconsistent_certificate"
 
 
@@ -154,9 +152,11 @@ def test_nonbinding_cap_is_the_free_design():
     gamma1^2). A cap of 1e6 once made the beam's design fail verification after 28 s."""
     capped = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, hinf_max=1e6)
     free = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, weights=(1e-6, 1 - 1e-6))
-    # the two objectives differ by 1e-6 relative; the solver's stopping point by 2.3e-5
-    assert capped.info.certificate.primal == pytest.approx(free.info.certificate.primal,
-                                                           rel=1e-4)
+    # the two objectives differ by 1e-6 relative, and each primal lies within its claimed gap
+    # of the optimum (gaps 3.7e-4 and 5.4e-4 here: SGC's mixed problem stops there even at
+    # solver_tol 1e-8); measured apart by 9e-6 with one probe and 2e-4 with another
+    c1, c2 = capped.info.certificate, free.info.certificate
+    assert c1.primal == pytest.approx(c2.primal, rel=max(c1.gap, c2.gap) + 1e-6)
     assert capped.gamma2 == pytest.approx(free.gamma2, rel=1e-2)
     assert capped.gamma1 <= 1e6
 

@@ -70,8 +70,12 @@ def _scaled_by_probe(owner, pl: _Plant, spec: _Spec, base: dict, opts: Synthesis
 
     ``owner`` is the :class:`~paperlib.synthesis.engine.Synthesizer` that keeps compiled
     problems and probes. The probe is the problem itself solved at
-    :data:`~paperlib.synthesis.options.PROBE_TOL`; only its levels and X, Y
-    are used. A probe of a canonical problem (unit weights) cached for a whole sweep was
+    :data:`~paperlib.synthesis.options.PROBE_TOL`, with the LMI margins of the main solve
+    (not ten times the probe's tolerance: a margin of 1e-4 distorted the probe's X, Y where
+    the LMIs' natural scale is small, and the balancing taken from them left the optimum of
+    COMPleib's ROC2 H-inf problem 14.9 % above its reference, AC7's 3.0 %; with the main
+    margin 1.9 % and 2.2 %, and the library's fraction within 0.5 % rose from 95.5 % to
+    97.4 %); only its levels and X, Y are used. A probe of a canonical problem (unit weights) cached for a whole sweep was
     tried first: at weights (0.95, 0.05) its balancing left the main solve creeping to the
     iteration limit and the retry returned a point 14 % worse than a known feasible one. The
     result is kept by ``owner`` per (plant, problem, solver options), so a repeated call on
@@ -89,7 +93,8 @@ def _scaled_by_probe(owner, pl: _Plant, spec: _Spec, base: dict, opts: Synthesis
     if key in owner.probes:
         return _with_probe_scaling(pl, *owner.probes[key]), 0, 0.0
     prob = owner.problem(_Structure(conditioning=False, **base))
-    popts = dataclasses.replace(opts, solver_tol=max(PROBE_TOL, opts.solver_tol), gap_tol=None)
+    popts = dataclasses.replace(opts, solver_tol=max(PROBE_TOL, opts.solver_tol), gap_tol=None,
+                                margin=opts.lmi_margin)
     iters, t_solve, zs, T = 0, 0.0, pl.zs, None
     try:
         for step in ("level", "lyapunov"):
