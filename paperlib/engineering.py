@@ -170,12 +170,12 @@ def _closed_loop(P: ct.StateSpace, Kr: ct.StateSpace) -> ct.StateSpace:
 
 
 def balanced_reduction(K, rtol: float = 1e-2, order: int | None = None,
-                       P=None) -> Reduction:
+                       P=None, decay_rate: float = 0.0) -> Reduction:
     """Balanced truncation of a stable controller with its error bound checked.
 
     The order is the smallest ``r`` whose bound ``2 sum_{i > r} sigma_i`` is at most
     ``rtol ||K||_inf`` (and, if a plant ``P`` is given, whose closed loop ``lft(P, K_r)`` is
-    stable); or ``order`` if given.
+    stable with every pole at ``Re p <= -decay_rate``); or ``order`` if given.
 
     Parameters
     ----------
@@ -188,6 +188,10 @@ def balanced_reduction(K, rtol: float = 1e-2, order: int | None = None,
     P : control.StateSpace, optional
         Generalized plant whose last ``K.ninputs`` outputs are measurements and last
         ``K.noutputs`` inputs are controls (python-control ``lft`` convention, ``u = K y``).
+    decay_rate : float
+        Decay rate [rad/s], >= 0, that the loop with ``P`` must keep (e.g. the design's own
+        floor, ``Design.info.decay_rate``): a reduced loop that is stable only by a pole
+        much slower than the design's is not the same controller. Needs ``P``.
 
     Returns
     -------
@@ -217,6 +221,9 @@ def balanced_reduction(K, rtol: float = 1e-2, order: int | None = None,
         check_positive("rtol", rtol)
     else:
         check_int("order", order, 1, max(n, 1))
+    check_real("decay_rate", decay_rate, 0.0, math.inf)
+    if decay_rate > 0 and P is None:
+        raise ValueError("decay_rate needs the plant P")
     if P is not None:
         P = _continuous_ss(P, "P")
         if P.ninputs <= K.noutputs or P.noutputs <= K.ninputs:
@@ -243,16 +250,18 @@ def balanced_reduction(K, rtol: float = 1e-2, order: int | None = None,
         abscissa = None
         if P is not None:
             abscissa = spectral_abscissa(_closed_loop(P, Kr))
-            if not is_stable(_closed_loop(P, Kr)):
+            if not (is_stable(_closed_loop(P, Kr)) and abscissa <= -decay_rate):
                 if order is not None:
                     raise VerificationError(f"the plant closed with the order-{r} controller "
-                                            f"is unstable (abscissa {abscissa:.3g} rad/s)",
+                                            f"is unstable or decays slower than {decay_rate:g} "
+                                            f"rad/s (spectral abscissa {abscissa:.3g} rad/s)",
                                             status="reduction")
                 continue
         return Reduction(K=Kr, order=r, original_order=n, hsv=hsv, error_bound=float(tails[r]),
                          error=float(error), k_norm=float(k_norm),
                          closed_loop_abscissa=abscissa)
-    raise VerificationError("no reduced order closes a stable loop with P", status="reduction")
+    raise VerificationError(f"no reduced order closes a stable loop with P with decay rate "
+                            f"{decay_rate:g} rad/s", status="reduction")
 
 
 # ----------------------------------------------------------------------------- margins

@@ -53,6 +53,27 @@ def test_reduction_order_from_tolerance_and_plant_check():
     assert red.closed_loop_abscissa < 0
 
 
+def test_reduction_keeps_a_decay_rate():
+    """Plant 1/(s + 1), K = -2/(s + 2) (s + 10)/(s + 8): order 1 meets a 5 % bound (2.5 %),
+    but its loop decays at 1.381 rad/s against the full loop's 1.456 (eigenvalues of the
+    closed loop, computed here independently)."""
+    P = ct.ss([[-1.0]], [[0.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]])
+    K = ct.ss(ct.tf([-2.0], [1.0, 2.0]) * ct.tf([1.0, 10.0], [1.0, 8.0]))
+    assert eng.balanced_reduction(K, rtol=0.05, P=P).order == 1
+    red = eng.balanced_reduction(K, rtol=0.05, P=P, decay_rate=1.42)
+    full = float(np.max(np.linalg.eigvals(P.lft(K).A).real))
+    assert red.order == 2 and red.closed_loop_abscissa == pytest.approx(full, rel=1e-9)
+    assert full < -1.42
+    with pytest.raises(VerificationError, match="no reduced order"):
+        eng.balanced_reduction(K, rtol=0.05, P=P, decay_rate=1.5)
+    with pytest.raises(VerificationError, match="decays slower"):
+        eng.balanced_reduction(K, order=1, P=P, decay_rate=1.42)
+    with pytest.raises(ValueError, match="decay_rate"):
+        eng.balanced_reduction(K, rtol=0.05, decay_rate=1.0)
+    with pytest.raises(ValueError, match="decay_rate"):
+        eng.balanced_reduction(K, rtol=0.05, P=P, decay_rate=-1.0)
+
+
 def test_reduction_rejects_bad_input():
     with pytest.raises(ValueError, match="asymptotically stable"):
         eng.balanced_reduction(ct.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]]))
