@@ -53,11 +53,12 @@ RETRY_REGULARIZATION = (1e-6,)    # larger static regularization tried after a f
 #: Largest accepted :attr:`~paperlib.synthesis.solver.SolveResult.dual_defect` of the
 #: optimisation stage's accepted solve (above it the design is refused with a SolverError,
 #: status "inconsistent_certificate": its dual value bounds nothing). Measured: at most 1e-6
-#: on the beam's H-inf, H2 and mixed designs; at most 3.3e-4 on the benchmark library's
-#: designs within 0.5 % of their reference (``tests/benchmark_library.py``); 6e-3 on the
-#: high-pass-W_u beam problem whose dual lay 2.2x above a verified design's objective, and
-#: 7.7e-3 to 0.35 on library designs 1-55 % above their references (FS H2, NN6 and ROC4 H-inf,
-#: DLR1 H2). The scaling probes (tolerance 1e-5, only X, Y used) are not checked.
+#: on the beam's H-inf, H2 and mixed designs; at most 7.7e-4 on the benchmark library's
+#: designs within 0.5 % of their reference (``tests/benchmark_library.py``, last_run.txt);
+#: 7.7e-3 to 0.11 on the library's designs that are refused (FS H2, NN6 H-inf), and with the
+#: earlier probe (ten times its tolerance as margin) 6e-3 on the high-pass-W_u beam problem
+#: whose dual lay 2.2x above a verified design's objective and up to 0.35 on designs 1-55 %
+#: above their references (ROC4 H-inf, DLR1 H2). The probes (only X, Y used) are not checked.
 DUAL_DEFECT_RTOL = 3e-3
 PROBE_TOL = 1e-5                  # tolerance of the scaling probe (only X, Y, levels are used)
 PROBE_OPTIONS = ("solver_tol", "margin", "static_regularization", "max_iter",

@@ -104,8 +104,8 @@ class Certificate:
     primal_residual, dual_residual : float
         Clarabel's relative primal and dual residuals at the returned point.
     dual_defect : float
-        ``|r' x| / max(|primal|, |dual|)``, ``r`` the dual point's residual, x the primal
-        point: where it is not small against ``gap``, the dual value is not even consistent
+        ``|r' x| / max(|primal|, |dual|, 1)`` in solver units, ``r`` the dual point's
+        residual, x the primal point: where it is not small against ``gap``, the dual value is not even consistent
         at the solver's own point (:func:`~paperlib.synthesis.solver._dual_defect`; a solve
         above :data:`~paperlib.synthesis.options.DUAL_DEFECT_RTOL` is refused).
     status : str

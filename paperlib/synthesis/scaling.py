@@ -75,8 +75,8 @@ def _scaled_by_probe(owner, pl: _Plant, spec: _Spec, base: dict, opts: Synthesis
     the LMIs' natural scale is small, and the balancing taken from them left the optimum of
     COMPleib's ROC2 H-inf problem 14.9 % above its reference, AC7's 3.0 %; with the main
     margin 1.9 % and 2.2 %, and the library's fraction within 0.5 % rose from 95.5 % to
-    97.4 %); only its levels and X, Y are used. A probe of a canonical problem (unit weights) cached for a whole sweep was
-    tried first: at weights (0.95, 0.05) its balancing left the main solve creeping to the
+    97.4 %); only its levels and X, Y are used. A probe of a canonical problem (unit
+    weights) cached for a whole sweep was tried first: at weights (0.95, 0.05) its balancing left the main solve creeping to the
     iteration limit and the retry returned a point 14 % worse than a known feasible one. The
     result is kept by ``owner`` per (plant, problem, solver options), so a repeated call on
     the same synthesizer gives the same design as a fresh one, and in ``owner.store`` if it
