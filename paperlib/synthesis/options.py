@@ -52,8 +52,8 @@ RETRY_TOLERANCES = (1e-6, 1e-5)   # looser Clarabel tolerances tried after a fai
 RETRY_REGULARIZATION = (1e-6,)    # larger static regularization tried after a failed solve
 #: Largest accepted :attr:`~paperlib.synthesis.solver.SolveResult.dual_defect` of the
 #: optimisation stage's accepted solve (above it the design is refused with a SolverError,
-#: status "inconsistent_certificate": its dual value bounds nothing). Measured: at most 1e-6
-#: on the beam's H-inf, H2 and mixed designs; at most 7.7e-4 on the benchmark library's
+#: status "inconsistent_certificate": its dual value bounds nothing). Measured: at most 1.2e-5
+#: on the beam's H-inf, H2 and mixed designs (both numerical environments); at most 7.7e-4 on the benchmark library's
 #: designs within 0.5 % of their reference (``tests/benchmark_library.py``, last_run.txt);
 #: 7.7e-3 to 0.11 on the library's designs that are refused (FS H2, NN6 H-inf), and with the
 #: earlier probe (ten times its tolerance as margin) 6e-3 on the high-pass-W_u beam problem
