@@ -45,7 +45,9 @@ MODEL_RTOL = 1e-6
 #: environments of ``make test`` / ``make test-env2`` (nbval runs of 57ac944, largest change
 #: relative to the column's largest magnitude): at most 3.3e-3 (09_controller's pole real
 #: parts; notebook 06's responses 1e-4, the alpha search 1.5e-3) outside the figures of
-#: :data:`FIGURE_RTOL`. It was 5e-2 while the designs moved with where the solver stopped.
+#: :data:`FIGURE_RTOL`; on 4831ebe (CI's nbval runs) at most 2.4e-3 (09_controller's phase;
+#: 06's step responses 1e-4, its slow-tail variants 4.8e-4, the alpha search 1.3e-3). It
+#: was 5e-2 while the designs moved with where the solver stopped.
 DESIGN_RTOL = 2e-2
 #: Notebook prefixes whose figures are model-only.
 MODEL_NOTEBOOKS = ("01", "02")
@@ -57,13 +59,13 @@ MODEL_NOTEBOOKS = ("01", "02")
 #: is 1e-6, so its level is where the solver leaves it (1.25 against 1.05: 16 % of the
 #: column, 5.8 % of 08's); 07_reading_search's worst deviation of the z_s_error = "true"
 #: readings, whose levels are about 1e3 times the paper's (1.5e4 against 1.2e4, 20 %); the
-#: payload-robust variant of notebook 09, refitted from the design's own T (its fitted weight
-#: and 1/|T| change as a whole, 45-58 %): for that figure only the columns and their
-#: lengths are compared, its certificate ||W_T T|| < 1 is asserted in the notebook under
-#: both environments.
+#: payload-robust variant of notebook 09, refitted from the design's own T: its fitted weight
+#: and 1/|T| changed as a whole (45-58 %) until the fit got its tie-break
+#: (:data:`paperlib.engineering.COVER_TIE_BREAK`); since then 9e-3 between the environments
+#: (4831ebe) and 4.6e-2 across the probe change of 77b6213.
 FIGURE_RTOL: dict[str, float] = {"03_loops_hinf.csv": 0.35, "04_tradeoff.csv": 0.3,
                                  "07_reading_search.json": 0.4, "08_true_tradeoff.json": 0.15,
-                                 "09_robust_variant.json": math.inf}
+                                 "09_robust_variant.json": 0.1}
 
 
 def _numbers(value) -> list:
