@@ -5,6 +5,7 @@ states, time), the SGC 1997 Example 7 optima, and SLICOT's Riccati gamma iterati
 """
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import control as ct
@@ -147,6 +148,17 @@ def test_inconsistent_certificate_is_refused():
     with pytest.raises(SolverError, match="certificate is inconsistent") as err:
         h2syn_lmi(plant.statespace(), plant.ny, plant.nu)
     assert err.value.status == "inconsistent_certificate"
+
+
+def test_defect_threshold_follows_the_requested_accuracy():
+    """A defect of 5e-3 (the LMI-Toolbox emulation's mixed beam design under the second
+    environment) is refused at tolerance 1e-8 and accepted at the emulation's 1e-2."""
+    from paperlib.synthesis.solver import SolveResult, _defect_check
+    res = SolveResult("optimal", 20, 0.1, 1.0, 1.0, 1e-9, 1e-9, dual_defect=5e-3)
+    with pytest.raises(SolverError, match="inconsistent"):
+        _defect_check(res, 1e-8)
+    _defect_check(res, 1e-2)
+    _defect_check(dataclasses.replace(res, dual_defect=None), 1e-8)   # maximisations
 
 
 def test_nonbinding_cap_is_the_free_design():

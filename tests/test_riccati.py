@@ -198,6 +198,37 @@ def test_beam_bound_is_a_property_of_the_problem(scale):
     assert d.gamma1_bound / scale == pytest.approx(base.gamma1_bound, rel=1e-7)
 
 
+def test_a_spurious_failure_above_the_optimum_is_confirmed_away(monkeypatch):
+    """The two-Riccati conditions are monotone in the level, so a failed test above an
+    achievable level is round-off. One failure injected at the first test inside
+    (1.0001, 1.2) x the optimum leaves SGC's bracket where it was; without the confirmation
+    step the bracket closed on it (measured on the beam: seed 9 of the perturbation
+    benchmark, 1.2e-3 above the optimum)."""
+    import paperlib.synthesis.riccati as ric
+    ref_lo, ref_hi = hinf_optimum(*_parts(SGC_HINF), upper=20.0)
+    real = ric._achievable
+    injected, scale = [], []
+
+    def flaky(nd, gamma, nu, ny):
+        # the search runs on normalised data; its first test is at ``upper`` = 20
+        if not scale:
+            scale.append(gamma / 20.0)
+        level = gamma / scale[0]
+        if not injected and ref_hi * 1.0001 < level < ref_hi * 1.2:
+            injected.append(level)
+            return "no solution", None
+        return real(nd, gamma, nu, ny)
+
+    monkeypatch.setattr(ric, "_achievable", flaky)
+    lo, hi = hinf_optimum(*_parts(SGC_HINF), upper=20.0)
+    assert injected, "no test fell inside the injection window"
+    assert hi == pytest.approx(ref_hi, rel=1e-9) and lo == pytest.approx(ref_lo, rel=1e-9)
+    monkeypatch.setattr(ric, "RICCATI_CONFIRM_STEP", 1.0)   # confirmation below 0: skipped
+    injected.clear(), scale.clear()
+    lo0, hi0 = hinf_optimum(*_parts(SGC_HINF), upper=20.0)
+    assert injected and lo0 > ref_hi * 1.0001
+
+
 def test_beam_bound_is_insensitive_to_round_off():
     """A random relative 1e-12 perturbation of the beam's data moves the exact optimum and
     the returned bound by less than 1e-7 (the solver's optimum moved by 1.4e-3 under 1e-15,

@@ -34,8 +34,9 @@ import numpy as np
 import scipy.linalg as sla
 
 from .lmis import _plant_values
-from .options import (RICCATI_PSD_RTOL, RICCATI_RANK_RTOL, RICCATI_RESIDUAL_RTOL, RICCATI_RTOL,
-                      RICCATI_STABLE_RTOL, SynthesisOptions)
+from .options import (RICCATI_CONFIRM_STEP, RICCATI_PSD_RTOL, RICCATI_RANK_RTOL,
+                      RICCATI_RESIDUAL_RTOL, RICCATI_RTOL, RICCATI_STABLE_RTOL,
+                      SynthesisOptions)
 from .preprocess import _auto_time_scale, _Plant, _Spec
 
 __all__ = ["hinf_optimum"]
@@ -214,6 +215,14 @@ def _bracket(nd: _Normalised, nu: int, ny: int, upper: float) -> tuple[float, fl
     (the optimum is where it crosses 0 when the coupling condition is the one that binds), and
     by bisection otherwise: about 10 tests instead of 35 on the beam and SGC.
 
+    The conditions are monotone in gamma, so a failure at a level above an achievable one is
+    round-off: every failure is confirmed at the level
+    :data:`~paperlib.synthesis.options.RICCATI_CONFIRM_STEP` below it, and taken as achievable
+    there if that passes (on the beam perturbed by 1e-10, seed 9 of
+    ``tests/benchmark_perturbation.py``, one test at 0.0040579842 failed with "no solution"
+    between levels 1e-10 above and below it that passed with coupling -0.011, and the bracket
+    closed on it 1.2e-3 above the optimum).
+
     A bracket whose lower end fails by an indefinite Riccati solution is not returned: the
     stabilising solution stays positive semidefinite as the level falls until it ceases to
     exist (it escapes to infinity), so a small negative eigenvalue at a finite solution is
@@ -232,6 +241,11 @@ def _bracket(nd: _Normalised, nu: int, ny: int, upper: float) -> tuple[float, fl
             margin = 0.01 * (hi - lo)
             mid = min(max(guess, lo + margin), hi - margin)
         outcome, c = _achievable(nd, mid, nu, ny)
+        if outcome != "achievable" and mid * (1 - RICCATI_CONFIRM_STEP) > lo:
+            # a failure is confirmed just below: achievable there means achievable here
+            below, c_below = _achievable(nd, mid * (1 - RICCATI_CONFIRM_STEP), nu, ny)
+            if below == "achievable":
+                outcome, c, mid = below, c_below, mid * (1 - RICCATI_CONFIRM_STEP)
         if outcome == "achievable":
             hi, c_hi = mid, c
             if side == 1 and c_lo is not None:

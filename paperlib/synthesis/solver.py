@@ -128,9 +128,12 @@ def _status_check(status: str, opts: SynthesisOptions, stage: str) -> None:
     raise SolverError(f"the {stage} stage did not reach an accurate optimum", status=status)
 
 
-def _defect_check(res: SolveResult) -> None:
+def _defect_check(res: SolveResult, tol: float) -> None:
     """Refuse an optimum whose dual value is contradicted at its own primal point.
 
+    The allowed defect is :data:`~paperlib.synthesis.options.DUAL_DEFECT_RTOL`, or ten times
+    the tolerance ``tol`` the solve was accepted at if that is larger (a solve asked for
+    only 1e-2, as :func:`~paperlib.synthesis.options.lmilab_options` does, claims no more).
     Applied to the accepted optimisation solve only, not to each retry: on the benchmark
     library, moving on to looser settings after a large defect returned worse designs
     (COMPleib's NN6 H-inf +2.2 % instead of +1.0 % above its reference).
@@ -138,14 +141,14 @@ def _defect_check(res: SolveResult) -> None:
     Raises
     ------
     SolverError
-        ``res.dual_defect`` above :data:`~paperlib.synthesis.options.DUAL_DEFECT_RTOL`
-        (status "inconsistent_certificate").
+        ``res.dual_defect`` above the allowed value (status "inconsistent_certificate").
     """
-    if res.dual_defect is not None and res.dual_defect > DUAL_DEFECT_RTOL:
+    allowed = max(DUAL_DEFECT_RTOL, 10.0 * tol)
+    if res.dual_defect is not None and res.dual_defect > allowed:
         raise SolverError(
             f"the optimisation stage stopped at a point whose certificate is inconsistent: "
             f"the dual residual term r'x is {res.dual_defect:.2g} of the objective (allowed "
-            f"{DUAL_DEFECT_RTOL:g}), so its dual value bounds nothing",
+            f"{allowed:g}), so its dual value bounds nothing",
             status="inconsistent_certificate")
 
 
