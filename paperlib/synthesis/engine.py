@@ -171,7 +171,7 @@ class Synthesizer:
         values = _values(pl, spec, opts)
         try:
             att = _solve_with_retries(prob, values, opts, "optimisation")
-            _defect_check(att.result, att.tol)
+            _defect_check(att.result, max(att.tol, opts.gap_tol or 0.0))
         except SolverError as exc:
             if spec.mu_max is not None:
                 self._check_cap_feasible(P, nmeas, ncon, spec, opts)

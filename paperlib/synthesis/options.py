@@ -51,9 +51,9 @@ XB_COND_MAX = 1e6   # cond([[Y, I], [I, X]]) above this triggers a Lyapunov bala
 RETRY_TOLERANCES = (1e-6, 1e-5)   # looser Clarabel tolerances tried after a failed solve
 RETRY_REGULARIZATION = (1e-6,)    # larger static regularization tried after a failed solve
 #: Largest accepted :attr:`~paperlib.synthesis.solver.SolveResult.dual_defect` of the
-#: optimisation stage's accepted solve, or ten times that solve's tolerance if larger (the
-#: LMI-Toolbox emulation asks for 1e-2; its mixed design on the beam has a defect of 5e-3
-#: under the second environment). Above it the design is refused with a SolverError,
+#: optimisation stage's accepted solve, or ten times that solve's tolerance or gap tolerance
+#: if larger (the LMI-Toolbox emulation asks for a gap of 1e-2; its mixed design on the beam
+#: has a defect of 5e-3 under the second environment). Above it the design is refused with a SolverError,
 #: status "inconsistent_certificate": its dual value bounds nothing). Measured: at most 1.2e-5
 #: on the beam's H-inf, H2 and mixed designs (both numerical environments); at most 7.7e-4 on the benchmark library's
 #: designs within 0.5 % of their reference (``tests/benchmark_library.py``, last_run.txt);

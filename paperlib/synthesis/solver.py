@@ -132,8 +132,9 @@ def _defect_check(res: SolveResult, tol: float) -> None:
     """Refuse an optimum whose dual value is contradicted at its own primal point.
 
     The allowed defect is :data:`~paperlib.synthesis.options.DUAL_DEFECT_RTOL`, or ten times
-    the tolerance ``tol`` the solve was accepted at if that is larger (a solve asked for
-    only 1e-2, as :func:`~paperlib.synthesis.options.lmilab_options` does, claims no more).
+    the accuracy ``tol`` the solve was accepted at (its tolerance, or its gap tolerance if
+    larger) if that is larger: a solve asked for a gap of only 1e-2, as
+    :func:`~paperlib.synthesis.options.lmilab_options` does, claims no more.
     Applied to the accepted optimisation solve only, not to each retry: on the benchmark
     library, moving on to looser settings after a large defect returned worse designs
     (COMPleib's NN6 H-inf +2.2 % instead of +1.0 % above its reference).
