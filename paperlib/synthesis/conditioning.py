@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import SynthesisError
 from .lmis import _fixed_x_values, _Structure
-from .options import RELAX_LADDER
+from .options import HINF_MIN_RHO_FACTOR, RELAX_LADDER
 from .solver import _solve_with_retries, _status_check
 
 
@@ -59,7 +59,7 @@ def _candidates(owner, sol, status, base, values, optimum, opts, tol_used, attem
     yield from _fixed_x_candidate(owner, cond.s, sol, values, optimum, scale, opts, tol_used,
                                   cond_opts, attempts)
     for k, relax in enumerate(ladder):
-        for factor in opts.rho_factors:
+        for factor in _rho_factors(opts, base):
             rho = factor * max(scale, 1.0)
             values.update(rho=rho, **_relaxed_row(values, optimum * (1.0 + relax)
                                                   + opts.lmi_margin, scale))
@@ -78,6 +78,16 @@ def _candidates(owner, sol, status, base, values, optimum, opts, tol_used, attem
                              relax, "X and Y", float(rho), margin)
         if k == 0:
             yield _Candidate(sol, status)
+
+
+def _rho_factors(opts, base: dict) -> tuple[float, ...]:
+    """The trace-bound factors of the stage over X and Y: ``opts.rho_factors``, for H-inf alone
+    without those below :data:`~paperlib.synthesis.options.HINF_MIN_RHO_FACTOR` (unless
+    that leaves none)."""
+    if base["nz_inf"] and not base["nz2"]:
+        kept = tuple(f for f in opts.rho_factors if f >= HINF_MIN_RHO_FACTOR)
+        return kept or tuple(opts.rho_factors)
+    return tuple(opts.rho_factors)
 
 
 def _fixed_x_candidate(owner, s, sol, values, optimum, scale, opts, tol_used, cond_opts,

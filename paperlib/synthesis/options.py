@@ -72,6 +72,15 @@ CAP_RTOL = 1e-6   # relative excess of the gamma1 bound over hinf_max that is ac
 #: (see :func:`paperlib.synthesis.lmis._cap_row`).
 CAP_ROW_WEIGHT = 1.0
 RELAX_LADDER = (1e-2, 3e-2, 1e-1)   # conditioning relaxations tried after a failed verification
+#: Smallest trace-bound factor (``SynthesisOptions.rho_factors``) of the conditioning stage
+#: for H-inf alone. On the beam the factor 2 is borderline there: its margin t came out
+#: between -6e-4 and +2e-4 under 1e-10 perturbations of the data, and where it was positive
+#: (4 of 10 seeds) the controller's fastest pole was 6e4-1.2e5 rad/s instead of 800-1200 and
+#: the achieved level moved by 2e-4 (``tests/benchmark_perturbation.py``); from 1e2 on, every
+#: seed takes the factor 1e2 (margin 4e-3): achieved within 1.7e-5, the unperturbed design
+#: unchanged. On the benchmark library's 94 H-inf problems the fraction within 0.5 % stays
+#: 78 of 81.
+HINF_MIN_RHO_FACTOR = 1e2
 
 #: Decay-rate floor of the engine's fallback, relative to the plant's time scale w0: when
 #: the last candidate's closed loop fails verification as unstable or not robustly stable
@@ -157,7 +166,8 @@ class SynthesisOptions:
     rho_factors : tuple of float
         Conditioning stage bounds ``trace(X), trace(Y) <= rho`` with rho = factor times the
         larger trace of X and Y at the optimum (so the optimum itself satisfies the first
-        bound), tried smallest first. X and Y are positive definite there, so the bound also
+        bound), tried smallest first; for H-inf alone those below
+        :data:`HINF_MIN_RHO_FACTOR` are skipped. X and Y are positive definite there, so the bound also
         gives ``X, Y <= rho I``. Two linear constraints instead of two n x n semidefinite
         cones: measured on the beam's mixed design (0.6, 0.4), together with the scaled
         relaxed row of :func:`_relaxed_row`, 21 conditioning iterations at 24.5 ms instead
