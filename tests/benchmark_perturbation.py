@@ -17,13 +17,13 @@ Measured on 2 cores, default OpenBLAS. Before (3 seeds, no floor, conditioning s
 gap 1e-2), 2026-12-17 (10 seeds, floor 5e-3 rad/s, conditioning at 1e-9 / 1e-8),
 2026-12-18 (10 seeds; the H-inf design's conditioning stage measured from the exact optimum
 of :mod:`paperlib.synthesis.riccati`; the other designs are unchanged) and 2026-12-24
-(8d864dc, another machine: the probe solved at the main solve's LMI margins, the Riccati
-search confirming each failed level):
+(another machine: the probe solved at the main solve's LMI margins, the Riccati search
+confirming each failed level; da7f7a0 for H-inf, 8d864dc for the others):
 
 =======  =====================================  =====================================  =====================================  ===========================  =======================
 design   optimum                                bounds                                 achieved                               poles                        step overshoot
 =======  =====================================  =====================================  =====================================  ===========================  =======================
-hinf     4.3e-4 -> 3.7e-4 -> 3.7e-4 -> 2.6e-4   2.9e-4 -> 1.9e-4 -> 7.1e-8 -> 1.2e-8   3.8e-4 -> 2.2e-4 -> 3.7e-5 -> 2.0e-4   0.18 -> 0.37 -> 0.84 -> 150
+hinf     4.3e-4 -> 3.7e-4 -> 3.7e-4 -> 2.6e-4   2.9e-4 -> 1.9e-4 -> 7.1e-8 -> 1.2e-8   3.8e-4 -> 2.2e-4 -> 3.7e-5 -> 1.7e-5   0.18 -> 0.37 -> 0.84 -> 0.46
 h2       2.0e-4 -> 9.9e-6 -> 8.7e-6             1.2e-4 -> 5.0e-6 -> 4.4e-6             6.9e-5 -> 6.3e-6 -> 5.2e-6             0.091 -> 0.042 -> 0.021
 mixed    9.1e-5 -> 3.9e-5 -> 2.0e-5             7.0e-4 -> 2.2e-5 -> 1.4e-5             1.0e-3 -> 2.9e-5 -> 2.6e-5             0.068 -> 0.022 -> 0.015
 scaled   7.7e-5 -> 3.0e-5 -> 1.6e-5             2.5e-3 -> 1.9e-5 -> 1.0e-5             5.0e-3 -> 7.2e-5 -> 3.7e-5             0.37 -> 0.11 -> 0.054        0.19 -> 9.9e-3 -> 7.3e-3
@@ -32,16 +32,17 @@ scaled   7.7e-5 -> 3.0e-5 -> 1.6e-5             2.5e-3 -> 1.9e-5 -> 1.0e-5      
 The goal is not met. The H-inf bound is a property of the problem (before the confirmation
 step, seed 9 gave a bracket 1.2e-3 too high: a spurious Riccati failure); the optimum column
 is still the solver's own stopping point (the certificate's primal), 0.27 % above the exact
-optimum on the beam. The H-inf controller is bimodal: the conditioning stage's first trace
-bound (twice the optimum's trace) is borderline, its margin t comes out between -6e-4 and
-+2e-4, and where it is positive (4 of 10 seeds on 2026-12-24) the controller's fastest pole
-is 6e4-1.2e5 rad/s instead of 800-1200 (the second trace bound, margin 4e-3): hence the
-achieved and poles columns. What remains elsewhere is the optimum's own spread, which the
-conditioning stage's relaxed row passes on: the solver stops where its residuals, relative
-to the iterate's size (trace X ~ 1e4 .. 1e6 in the scaled coordinates), meet its tolerance,
-and where the infimum is not attained (H-inf: a controller pole escapes to infinity as the
-solver goes on) that stopping point is not a smooth function of the data. The floor holds
-the slow closed-loop pair that used to drift to the origin.
+optimum on the beam. The H-inf controller was bimodal on 8d864dc: the conditioning stage's
+first trace bound (twice the optimum's trace) is borderline, its margin t came out between
+-6e-4 and +2e-4, and where it was positive (4 of 10 seeds) the controller's fastest pole was
+6e4-1.2e5 rad/s instead of 800-1200 (achieved 2.0e-4, poles 150); the H-inf row above is
+with that factor skipped (:data:`paperlib.synthesis.options.HINF_MIN_RHO_FACTOR`, da7f7a0).
+What remains elsewhere is the optimum's own spread, which the conditioning stage's relaxed
+row passes on: the solver stops where its residuals, relative to the iterate's size
+(trace X ~ 1e4 .. 1e6 in the scaled coordinates), meet its tolerance, and where the infimum
+is not attained (H-inf: a controller pole escapes to infinity as the solver goes on) that
+stopping point is not a smooth function of the data. The floor holds the slow closed-loop
+pair that used to drift to the origin.
 """
 from __future__ import annotations
 
