@@ -140,8 +140,8 @@ def test_dual_defect_of_the_beam_designs_is_small():
 
 def test_inconsistent_certificate_is_refused():
     """COMPleib's FS, H2: before the dual-defect check the engine returned a verified design
-    2.65 % above the library's verified reference (17240 against 16795) with a certified
-    gap below 1e-6; its dual defect is 0.08-0.11 (both numerical environments). It is refused
+    2.65 % above the library's verified reference (17240 against 16795) as optimal; its dual
+    defect is 0.08-0.11 (both numerical environments). It is refused
     with a typed error instead."""
     from tests.benchlib import load_plants
     plant = load_plants()["FS"]

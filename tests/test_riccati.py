@@ -224,7 +224,8 @@ def test_a_spurious_failure_above_the_optimum_is_confirmed_away(monkeypatch):
     assert injected, "no test fell inside the injection window"
     assert hi == pytest.approx(ref_hi, rel=1e-9) and lo == pytest.approx(ref_lo, rel=1e-9)
     monkeypatch.setattr(ric, "RICCATI_CONFIRM_STEP", 1.0)   # confirmation below 0: skipped
-    injected.clear(), scale.clear()
+    injected.clear()
+    scale.clear()
     lo0, hi0 = hinf_optimum(*_parts(SGC_HINF), upper=20.0)
     assert injected and lo0 > ref_hi * 1.0001
 
@@ -232,8 +233,8 @@ def test_a_spurious_failure_above_the_optimum_is_confirmed_away(monkeypatch):
 @pytest.mark.parametrize("seed", [2, 5])
 def test_beam_hinf_controller_is_not_bimodal(seed):
     """Seeds 2 and 5 of the perturbation benchmark (relative 1e-10): with the conditioning
-    stage's trace factor 2 they gave controllers with a pole at 6e4-6.6e4 rad/s (the nominal
-    one: 812) and achieved levels 1e-4 above the nominal; from HINF_MIN_RHO_FACTOR on, the
+    stage's trace factor 2 they gave controllers with a pole at 5.9e4-6.6e4 rad/s (the
+    nominal one: 812) and achieved levels 2e-4 above the nominal; from HINF_MIN_RHO_FACTOR on, the
     same design as the nominal one to 2e-5 (measured 1.7e-5 over 10 seeds)."""
     from benchmark_perturbation import perturbed
     gp = generalized_plant(Reading())
@@ -241,7 +242,8 @@ def test_beam_hinf_controller_is_not_bimodal(seed):
     nominal = hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon, **kw)
     d = hinfsyn_lmi(perturbed(gp.P_hinf, seed), gp.nmeas, gp.ncon, **kw)
     assert d.gamma1 == pytest.approx(nominal.gamma1, rel=2e-5)
-    assert d.info.fastest_controller_pole < 1e4 > nominal.info.fastest_controller_pole
+    assert nominal.info.fastest_controller_pole < 1e4
+    assert d.info.fastest_controller_pole < 1e4
 
 
 def test_beam_bound_is_insensitive_to_round_off():

@@ -57,7 +57,7 @@ RETRY_REGULARIZATION = (1e-6,)    # larger static regularization tried after a f
 #: status "inconsistent_certificate": its dual value bounds nothing). Measured: at most 1.2e-5
 #: on the beam's H-inf, H2 and mixed designs (both numerical environments); at most 7.7e-4 on the benchmark library's
 #: designs within 0.5 % of their reference (``tests/benchmark_library.py``, last_run.txt);
-#: 7.7e-3 to 0.11 on the library's designs that are refused (FS H2, NN6 H-inf), and with the
+#: 9.3e-3 and 0.11 on the library's designs that are refused (NN6 H-inf, FS H2), and with the
 #: earlier probe (ten times its tolerance as margin) 6e-3 on the high-pass-W_u beam problem
 #: whose dual lay 2.2x above a verified design's objective and up to 0.35 on designs 1-55 %
 #: above their references (ROC4 H-inf, DLR1 H2). The probes (only X, Y used) are not checked.

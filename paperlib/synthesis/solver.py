@@ -92,7 +92,7 @@ def _dual_defect(data: dict, x: np.ndarray, z: np.ndarray, primal: float,
     where ``r'x >= 0`` (exactly for ``r = 0``). Clarabel's ``r`` is small relative to the data,
     but x is as large as trace(X) (1e4-1e5 on the beam), and ``r'x`` can dwarf the gap: on the
     beam's designs it is at most 1.2e-5 of the objective, on COMPleib's FS (H2) 0.08-0.11, and
-    that design was 2.65 % above a verified reference with a claimed gap below 1e-6
+    that design was 2.65 % above a verified reference, accepted as optimal
     (:data:`~paperlib.synthesis.options.DUAL_DEFECT_RTOL`).
     A small defect is necessary, not sufficient: ``r'x`` is taken at one x only.
     """
