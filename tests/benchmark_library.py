@@ -55,6 +55,7 @@ sys.path.insert(0, ROOT)
 
 WITHIN = 0.005      # "within 0.5 %"
 SERIOUS = 0.02      # a returned design more than 2 % above the reference
+RESOLVE_REPORT = 1e-3   # a re-solve's gain flagged in the table
 
 
 class _Timeout(Exception):
@@ -80,7 +81,7 @@ def run_problem(rec: dict, timeout: float | None = None, options: dict | None = 
     out = dict(plant=rec["plant"], kind=kind, nx=rec["nx"], reference=rec["reference"],
                settled=rec.get("settled", False), bound=None, engine_achieved=None,
                achieved=None, rel=None, status="", error=None, untyped=False, stable=None,
-               exact=None, solver_level=None)
+               exact=None, solver_level=None, resolve_changes=())
     fn = hinfsyn_lmi if kind == "hinf" else h2syn_lmi
     t0 = time.perf_counter()
     if timeout:
@@ -101,6 +102,7 @@ def run_problem(rec: dict, timeout: float | None = None, options: dict | None = 
         cert = d.info.certificate
         out["solver_level"] = float(np.sqrt(max(cert.primal, 0.0)))
         out["defect"] = cert.dual_defect
+        out["resolve_changes"] = d.info.resolve_changes
         if cert.exact is not None:    # levels gamma of the exact bracket
             out["exact"] = (float(np.sqrt(cert.exact.lower)), float(np.sqrt(cert.exact.upper)))
         K = d.K
@@ -169,6 +171,8 @@ def report(results: list[dict], total: float, out) -> dict:
         flag = "" if r["settled"] else "  [reference not settled]"
         if r.get("defect") is not None:
             flag += f"  [dual defect {r['defect']:.1e}]"
+        if r.get("resolve_changes") and min(r["resolve_changes"]) < -RESOLVE_REPORT:
+            flag += f"  [re-solved {min(r['resolve_changes']):+.1e}]"
         p(f"{r['plant']:<10} {r['kind']:<4} {r['nx']:>3} {_g(r['reference']):>12} "
           f"{_g(r['bound']):>12} {_g(r['engine_achieved']):>12} {_g(r['achieved']):>12} "
           f"{_pct(r['rel']):>9} {r['time']:>6.1f}s  {r['status']}{flag}")
@@ -218,8 +222,20 @@ def report(results: list[dict], total: float, out) -> dict:
               f"{_g(r['achieved'])} ({_pct(r['rel'])}), {r['status']}"
               f"{': ' + r['error'] if r['error'] else ''}")
     _report_exact(results, p)
+    _report_resolves(results, p)
     return dict(n=n, within=len(within), fraction=frac, misses=len(misses),
                 serious=len(serious), errors=len(errors))
+
+
+def _report_resolves(results: list[dict], p) -> None:
+    """How the optimisation stage's re-solves (``resolve_passes``) moved the designs."""
+    done = [r for r in results if r.get("resolve_changes")]
+    first = [r["resolve_changes"][0] for r in done]
+    p("")
+    p(f"re-solves in rebalanced coordinates: {len(done)} designs; the first lowered the "
+      f"objective by more than {RESOLVE_REPORT:g} on {sum(c < -RESOLVE_REPORT for c in first)}, "
+      f"raised it (discarded) on {sum(c > 0 for c in first)}; "
+      f"{sum(len(r['resolve_changes']) for r in done)} re-solves in all")
 
 
 def _report_exact(results: list[dict], p) -> None:

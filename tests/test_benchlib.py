@@ -174,3 +174,29 @@ def test_loop_with_a_pole_on_the_axis_is_redesigned_with_a_decay_floor(name):
     assert d.info.attempts[0].startswith("without a decay-rate floor")
     assert np.linalg.eigvals(d.closed_loop.A).real.max() <= -sigma
     assert abs(d.gamma2 / rec["reference"] - 1) <= 0.005
+
+
+#: COMPleib problems beyond FAST_STATES that the engine returned more than 2 % (AC7 H-inf,
+#: +2.16 %) or nearly 2 % (ROC2 H-inf, +1.92 %) above the reference before the optimisation
+#: stage re-solved in the coordinates balancing its own optimum (``resolve_passes``).
+RESOLVED = [r for r in _refs() if (r["plant"], r["kind"]) in (("AC7", "hinf"), ("ROC2", "hinf"))]
+
+
+@pytest.mark.parametrize("rec", [_case(r) for r in RESOLVED])
+def test_rebalanced_resolve_keeps_singular_problems_within_two_percent(rec):
+    """Neither problem is regular (D12 or D21 rank deficient: no exact optimum), and the LMI
+    infimum is approached only by growing variables, so where Clarabel stops depends on the
+    coordinates. Re-solved in the coordinates balancing the previous optimum, AC7 came down
+    to +1.2 % and ROC2 to +0.75 % (tests/benchlib/last_run.txt). Asserted: within 2 % by
+    default, a kept re-solve that gained more than 1e-3, and the design without re-solves
+    at least 0.5 % worse in achieved level (measured 0.9 % on AC7, 1.2 % on ROC2)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        out = run_problem(rec)
+        without = run_problem(rec, options={"resolve_passes": 0})
+    assert out["status"].startswith("design"), f"{out['status']}: {out['error']}"
+    assert out["stable"]
+    assert out["achieved"] <= rec["reference"] * (1 + SERIOUS), f"{100 * out['rel']:+.2f} %"
+    assert min(out["resolve_changes"]) < -1e-3
+    assert without["status"].startswith("design") and without["resolve_changes"] == ()
+    assert out["achieved"] <= without["achieved"] * (1 - 5e-3)

@@ -150,6 +150,26 @@ def test_inconsistent_certificate_is_refused():
     assert err.value.status == "inconsistent_certificate"
 
 
+def test_resolve_scope_and_monotonicity():
+    """By default only single-channel problems without an exact optimum are re-solved: SGC's
+    H2 problem is, its regular H-inf problem (exact bracket) and its mixed problem are not.
+    Forced on the mixed problem, every re-solve is recorded, the kept objective is the lowest
+    seen, and the passes stop after the first gain below RESOLVE_MIN_GAIN."""
+    from paperlib.synthesis.options import RESOLVE_MAX_PASSES, RESOLVE_MIN_GAIN
+    h2 = h2syn_lmi(SGC_H2, 1, 1)
+    assert 1 <= len(h2.info.resolve_changes) <= RESOLVE_MAX_PASSES
+    hinf = hinfsyn_lmi(SGC_HINF, 1, 1)
+    assert hinf.info.certificate.exact is not None and hinf.info.resolve_changes == ()
+    mixed = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3)
+    assert mixed.info.resolve_changes == ()
+    forced = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, resolve_passes=3)
+    changes = forced.info.resolve_changes
+    assert 1 <= len(changes) <= 3
+    assert all(c <= -RESOLVE_MIN_GAIN for c in changes[:-1])
+    lowest = mixed.info.certificate.primal * (1 + min(min(changes), 0.0))
+    assert forced.info.certificate.primal == pytest.approx(lowest, rel=1e-12)
+
+
 def test_defect_threshold_follows_the_requested_accuracy():
     """A defect of 5e-3 (the LMI-Toolbox emulation's mixed beam design under the second
     environment) is refused at tolerance 1e-8 and accepted at the emulation's 1e-2."""

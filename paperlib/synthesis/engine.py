@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import control as ct
@@ -20,14 +21,14 @@ from ..norms import verify
 from .conditioning import _candidates
 from .lmis import _base_structure, _FixedXProblem, _nh_zero, _Problem, _Structure, _values
 from .options import (AXIS_RTOL, CAP_RTOL, DECAY_FLOOR_RTOL, EXACT_CHECK_RTOL, MIN_WEIGHT,
-                      SynthesisOptions)
+                      RESOLVE_MAX_PASSES, RESOLVE_MIN_GAIN, SynthesisOptions)
 from .preprocess import (_as_statespace, _check_stabilizable, _Plant, _prepare, _shifted,
                          _Spec)
 from .reconstruct import _exact_d2_zero, _reconstruct, _unscale_controller
 from .records import Certificate, Design, ExactOptimum, SynthesisInfo
 from .riccati import _exact_level
-from .scaling import _scaled_by_probe
-from .solver import SolveResult, _defect_check, _solve_with_retries
+from .scaling import _balanced_at, _scaled_by_probe
+from .solver import Attempts, SolveResult, _defect_check, _solve_with_retries
 from .store import DesignStore
 
 __all__ = ["Synthesizer"]
@@ -182,11 +183,24 @@ class Synthesizer:
         certificate = _certificate(att.result, spec, att.tol, values["objective_unit"])
         iters, t_solve = att.iterations + it0, att.solve_time + ts0
         sol = prob.values()
-        if spec.mu_max is not None:
-            self._check_cap_respected(P, nmeas, ncon, spec, opts, sol, pl)
         certificate, optimum = _with_exact(certificate, unprobed, spec, opts,
                                            values["objective_unit"], att.result.primal)
         attempts: list[str] = []
+        best = _Optimum(pl, values, att, sol)
+        best, changes = _resolved(prob, best, spec, opts, _passes(spec, opts, certificate),
+                                  attempts)
+        if changes:
+            iters += sum(c.iterations for c in changes)
+            t_solve += sum(c.solve_time for c in changes)
+            if best.att is not att:   # a re-solve went lower (an exact optimum stays)
+                pl, values, att, sol = best.pl, best.values, best.att, best.sol
+                exact = certificate.exact
+                certificate = dataclasses.replace(
+                    _certificate(att.result, spec, att.tol, values["objective_unit"]),
+                    exact=exact)
+                optimum = optimum if exact is not None else att.result.primal
+        if spec.mu_max is not None:
+            self._check_cap_respected(P, nmeas, ncon, spec, opts, sol, pl)
         error: SynthesisError | None = None
         for cand in _candidates(self, sol, att.result.status, base, values,
                                 optimum, opts, att.tol, attempts):
@@ -202,7 +216,8 @@ class Synthesizer:
                 error = exc
                 continue
             design = _checked_exact(design, attempts)
-            info = dataclasses.replace(design.info, attempts=tuple(attempts))
+            info = dataclasses.replace(design.info, attempts=tuple(attempts),
+                                       resolve_changes=tuple(c.change for c in changes))
             return dataclasses.replace(design, iterations=iters, solve_time=t_solve,
                                        wall_time=time.perf_counter() - t_start, info=info)
         if error is None:
@@ -243,6 +258,72 @@ class Synthesizer:
             raise InfeasibleError(f"hinf_max = {cap:.6g} is below the H-inf optimum of the "
                                   f"z_inf channel (achieved {best.gamma1:.6g})",
                                   status="hinf_max_below_optimum")
+
+
+@dataclass(frozen=True)
+class _Optimum:
+    """An accepted optimisation solve and the plant coordinates it was solved in."""
+
+    pl: _Plant
+    values: dict[str, Any]
+    att: Attempts
+    sol: dict[str, np.ndarray]
+
+    @property
+    def objective(self) -> float:
+        """The primal objective in user units."""
+        return float(self.att.result.primal) * self.values["objective_unit"]
+
+
+@dataclass(frozen=True)
+class _Resolve:
+    """One re-solve of :func:`_resolved`: its relative change of the objective and cost."""
+
+    change: float
+    iterations: int
+    solve_time: float
+
+
+def _passes(spec: _Spec, opts: SynthesisOptions, certificate: Certificate) -> int:
+    """Re-solves of the optimisation stage (``SynthesisOptions.resolve_passes``; None: up
+    to :data:`~paperlib.synthesis.options.RESOLVE_MAX_PASSES` for one channel without an
+    exact optimum)."""
+    if opts.resolve_passes is not None:
+        return int(opts.resolve_passes)
+    single = not (spec.nz_inf and spec.nz2)
+    return RESOLVE_MAX_PASSES if single and certificate.exact is None else 0
+
+
+def _resolved(prob: _Problem, best: _Optimum, spec: _Spec, opts: SynthesisOptions,
+              passes: int, attempts: list[str]) -> tuple[_Optimum, list[_Resolve]]:
+    """The optimum after up to ``passes`` re-solves, each in the coordinates balancing the
+    current best X, Y (:func:`~paperlib.synthesis.scaling._balanced_at`).
+
+    Every solve is a feasible point of the same LMIs (a state transformation maps their
+    solutions one to one), so the lowest objective is kept. The passes stop after one that
+    gains less than :data:`~paperlib.synthesis.options.RESOLVE_MIN_GAIN`, and after a
+    failed re-solve (noted in ``attempts``; the best so far stands).
+    """
+    done: list[_Resolve] = []
+    for _ in range(passes):
+        work = _balanced_at(best.pl, best.sol)
+        if work is None:
+            break
+        values = _values(work, spec, opts)
+        try:
+            att = _solve_with_retries(prob, values, opts, "optimisation")
+            _defect_check(att.result, max(att.tol, opts.gap_tol or 0.0))
+        except (SolverError, InfeasibleError) as exc:
+            attempts.append(f"re-solve in rebalanced coordinates: {exc.status}")
+            break
+        new = _Optimum(work, values, att, prob.values())
+        change = new.objective / best.objective - 1.0
+        done.append(_Resolve(change, att.iterations, att.solve_time))
+        if change < 0:
+            best = new
+        if change > -RESOLVE_MIN_GAIN:
+            break
+    return best, done
 
 
 def _prepared(P: ct.StateSpace, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions,

@@ -117,6 +117,19 @@ RICCATI_CONFIRM_STEP = 1e-6
 #: to about 1e-9, :func:`paperlib.norms.hinf_norm`).
 EXACT_CHECK_RTOL = 1e-6
 
+#: Re-solves of the optimisation stage in the coordinates that balance its own optimum
+#: (``SynthesisOptions.resolve_passes``): at most RESOLVE_MAX_PASSES by default, stopping
+#: after a pass that lowers the objective by less than RESOLVE_MIN_GAIN (relative). Where the
+#: LMI infimum is approached only by growing variables, where Clarabel stops depends on the
+#: coordinates, and a better-balanced start goes further. Measured on the benchmark library
+#: (``tests/benchmark_library.py``, 182 designs, every pass forced): the first re-solve
+#: lowered the objective by more than 1e-3 on 15 designs, by more than 1e-4 on 32, and
+#: raised it (then discarded) on 56; the second pass still gained 1e-3 on 5. COMPleib's AC7
+#: H-inf design came down from +2.2 % to +1.2 % above its reference, ROC2 H-inf from +1.9 %
+#: to +0.75 %.
+RESOLVE_MAX_PASSES = 3
+RESOLVE_MIN_GAIN = 1e-4
+
 FIXED_X_T0 = 0.2   # chord end t0 of the fixed-X margin, as a fraction of the smallest eig of X
 
 
@@ -213,6 +226,19 @@ class SynthesisOptions:
         (maximum modulus on Re s >= 0) and its H2 norm too (the Gramian inequality gains
         -2 sigma P), so the bounds hold for it and are verified on it. 0 (the default):
         no floor, unless the fallback of :data:`DECAY_FLOOR_RTOL` applies.
+    resolve_passes : int or None
+        Re-solves of the optimisation stage, each in the state coordinates that balance the
+        previous optimum's X and Y (:func:`~paperlib.synthesis.scaling._balanced_at`): the
+        lower objective is kept (both are feasible points of the same LMIs, and the design
+        is verified either way), and the passes stop after one that gains less than
+        :data:`RESOLVE_MIN_GAIN`. Each pass's relative change of the objective is recorded
+        (``info.resolve_changes``): it measures how far where the solver stopped depends on
+        the coordinates. None (the default): up to :data:`RESOLVE_MAX_PASSES` for a
+        single-channel problem (H-inf alone or H2 alone) without an exact optimum, none
+        otherwise. Mixed problems are not re-solved by default: on the beam the first
+        re-solve changed their objective by 1.5e-5 (lyapunov_scale 0.7), 3e-5 (1.0) and
+        5e-4 (0.3), at the cost of one more solve at each of the sweeps' 121 points; the
+        exact optimum of a regular H-inf problem is already independent of the path.
     strictly_proper : bool
         Restrict the controller to be strictly proper, D_K = 0 (eq. 24 without the direct
         term). In the change of variables D_K = Nh when D22 = 0 (:mod:`.reconstruct`), so
@@ -243,6 +269,7 @@ class SynthesisOptions:
     accept_inaccurate: bool = False
     strictly_proper: bool = False
     decay_rate: float = 0.0
+    resolve_passes: int | None = None
 
     def __post_init__(self) -> None:
         _check_positive("solver_tol", self.solver_tol, upper=1.0)
@@ -267,6 +294,11 @@ class SynthesisOptions:
         if not isinstance(self.strictly_proper, (bool, np.bool_)):
             raise ValueError(f"strictly_proper = {self.strictly_proper!r} is not allowed: "
                              "expected True or False")
+        if self.resolve_passes is not None and (
+                not isinstance(self.resolve_passes, (int, np.integer))
+                or isinstance(self.resolve_passes, bool) or not 0 <= self.resolve_passes <= 10):
+            raise ValueError(f"resolve_passes = {self.resolve_passes!r} is out of range: "
+                             "allowed None or an integer in [0, 10]")
         if not isinstance(self.max_iter, (int, np.integer)) or self.max_iter < 1:
             raise ValueError(f"max_iter = {self.max_iter!r} is out of range: allowed integer >= 1")
 
@@ -281,10 +313,11 @@ def lmilab_options(**overrides: Any) -> SynthesisOptions:
 
     The toolbox (``hinfmix``/``mincx``) worked on the raw realization, bounded the decision
     vector by a feasibility radius of 1e8 and stopped at a relative accuracy of 1e-2; it
-    returned the LMI bounds, without a conditioning stage.
+    returned the LMI bounds, without a conditioning stage and without re-solves.
     """
     base = dict(solver_tol=1e-8, gap_tol=1e-2, condition=False, minreal=False, balance=False,
-                io_scale=False, time_scale=1.0, variable_radius=1e8, accept_inaccurate=True)
+                io_scale=False, time_scale=1.0, variable_radius=1e8, accept_inaccurate=True,
+                resolve_passes=0)
     base.update(overrides)
     return SynthesisOptions(**base)
 

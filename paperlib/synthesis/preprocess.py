@@ -287,7 +287,12 @@ def _with_probe_scaling(pl: _Plant, zs: float, T: np.ndarray | None) -> _Plant:
                              z_scale=pl.zc * zs)
     if T is None:
         return dataclasses.replace(pl, zs=zs, scaling=sc)
-    Ti = np.linalg.inv(T)
     sc = dataclasses.replace(sc, lyapunov_balance_cond=float(np.linalg.cond(T)))
-    return dataclasses.replace(pl, zs=zs, scaling=sc, A=Ti @ pl.A @ T, B1=Ti @ pl.B1,
-                               B2=Ti @ pl.B2, C1=pl.C1 @ T, C2=pl.C2 @ T)
+    return _state_transformed(dataclasses.replace(pl, zs=zs, scaling=sc), T)
+
+
+def _state_transformed(pl: _Plant, T: np.ndarray) -> _Plant:
+    """The plant in the state coordinates x = T x' (A' = T^-1 A T, B' = T^-1 B, C' = C T)."""
+    Ti = np.linalg.inv(T)
+    return dataclasses.replace(pl, A=Ti @ pl.A @ T, B1=Ti @ pl.B1, B2=Ti @ pl.B2,
+                               C1=pl.C1 @ T, C2=pl.C2 @ T)

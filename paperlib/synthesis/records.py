@@ -172,6 +172,10 @@ class SynthesisInfo:
         closed-loop pole has Re p <= -sigma; 0 for none): the option ``decay_rate``, or the
         engine's fallback after a loop that was not robustly stable
         (:data:`~paperlib.synthesis.options.DECAY_FLOOR_RTOL`).
+    resolve_changes : tuple of float
+        Relative change of the optimisation stage's objective made by each re-solve in the
+        coordinates balancing the previous optimum (``SynthesisOptions.resolve_passes``);
+        a negative change was kept, a positive one discarded. Empty: no re-solve.
     """
 
     scaling: Scaling
@@ -186,6 +190,7 @@ class SynthesisInfo:
     verification: str
     attempts: tuple[str, ...] = ()
     decay_rate: float = 0.0
+    resolve_changes: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from ..errors import InfeasibleError, SolverError, SynthesisError
 from .lmis import _Structure, _values
 from .options import (LEVEL_RANGE, PROBE_OPTIONS, PROBE_TOL, PROBE_WEIGHTS, PROBE_Z_FACTORS,
                       XB_COND_MAX, SynthesisOptions)
-from .preprocess import _Plant, _Spec, _with_probe_scaling
+from .preprocess import _Plant, _Spec, _state_transformed, _with_probe_scaling
 from .solver import _solve_with_retries
 
 
@@ -47,6 +47,12 @@ def _lyapunov_transform(sol: dict[str, np.ndarray]) -> np.ndarray | None:
     ev = np.linalg.eigvalsh(np.block([[Y, np.eye(n)], [np.eye(n), X]]))
     if ev[0] > 0 and ev[-1] / ev[0] < XB_COND_MAX:
         return None
+    return _balancing(X, Y)
+
+
+def _balancing(X: np.ndarray, Y: np.ndarray) -> np.ndarray | None:
+    """T with T^T X T = T^-1 Y T^-T diagonal (see :func:`_lyapunov_transform`), or None if
+    X or Y is not positive definite."""
     ey, Vy = np.linalg.eigh(Y)
     if ey[0] <= 0:
         return None
@@ -132,3 +138,17 @@ def _scaled_by_probe(owner, pl: _Plant, spec: _Spec, base: dict, opts: Synthesis
         owner.store.save_probe(key, (zs, T))
     return _with_probe_scaling(pl, zs, T), iters, t_solve
 
+
+
+def _balanced_at(pl: _Plant, sol: dict[str, np.ndarray]) -> _Plant | None:
+    """``pl`` in the state coordinates that balance the solution's own X and Y, for the
+    optimisation stage's re-solve (:func:`~paperlib.synthesis.engine._resolved`); None if
+    X or Y is not positive definite. Unlike the probe's balancing
+    (:func:`_lyapunov_transform`) it is applied whatever the conditioning of
+    [[Y, I], [I, X]]: on COMPleib's AC7 (H-inf) a re-solve in coordinates with cond(T) = 4
+    lowered the optimum by 2 %. The level factor and the recorded
+    :class:`~paperlib.synthesis.records.Scaling` stay the probe's.
+    """
+    X, Y = (sol["X"] + sol["X"].T) / 2, (sol["Y"] + sol["Y"].T) / 2
+    T = _balancing(X, Y)
+    return None if T is None else _state_transformed(pl, T)
