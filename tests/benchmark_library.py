@@ -81,7 +81,7 @@ def run_problem(rec: dict, timeout: float | None = None, options: dict | None = 
     out = dict(plant=rec["plant"], kind=kind, nx=rec["nx"], reference=rec["reference"],
                settled=rec.get("settled", False), bound=None, engine_achieved=None,
                achieved=None, rel=None, status="", error=None, untyped=False, stable=None,
-               exact=None, solver_level=None, resolve_changes=())
+               exact=None, solver_level=None, resolve_changes=(), contradicted=False)
     fn = hinfsyn_lmi if kind == "hinf" else h2syn_lmi
     t0 = time.perf_counter()
     if timeout:
@@ -103,6 +103,7 @@ def run_problem(rec: dict, timeout: float | None = None, options: dict | None = 
         out["solver_level"] = float(np.sqrt(max(cert.primal, 0.0)))
         out["defect"] = cert.dual_defect
         out["resolve_changes"] = d.info.resolve_changes
+        out["contradicted"] = cert.contradicted_by is not None
         if cert.exact is not None:    # levels gamma of the exact bracket
             out["exact"] = (float(np.sqrt(cert.exact.lower)), float(np.sqrt(cert.exact.upper)))
         K = d.K
@@ -173,6 +174,8 @@ def report(results: list[dict], total: float, out) -> dict:
             flag += f"  [dual defect {r['defect']:.1e}]"
         if r.get("resolve_changes") and min(r["resolve_changes"]) < -RESOLVE_REPORT:
             flag += f"  [re-solved {min(r['resolve_changes']):+.1e}]"
+        if r.get("contradicted"):
+            flag += "  [dual contradicted]"
         p(f"{r['plant']:<10} {r['kind']:<4} {r['nx']:>3} {_g(r['reference']):>12} "
           f"{_g(r['bound']):>12} {_g(r['engine_achieved']):>12} {_g(r['achieved']):>12} "
           f"{_pct(r['rel']):>9} {r['time']:>6.1f}s  {r['status']}{flag}")
@@ -223,6 +226,7 @@ def report(results: list[dict], total: float, out) -> dict:
               f"{': ' + r['error'] if r['error'] else ''}")
     _report_exact(results, p)
     _report_resolves(results, p)
+    _report_contradicted(results, p)
     return dict(n=n, within=len(within), fraction=frac, misses=len(misses),
                 serious=len(serious), errors=len(errors))
 
@@ -236,6 +240,14 @@ def _report_resolves(results: list[dict], p) -> None:
       f"objective by more than {RESOLVE_REPORT:g} on {sum(c < -RESOLVE_REPORT for c in first)}, "
       f"raised it (discarded) on {sum(c > 0 for c in first)}; "
       f"{sum(len(r['resolve_changes']) for r in done)} re-solves in all")
+
+
+def _report_contradicted(results: list[dict], p) -> None:
+    """The designs whose certificate's dual their own verified level contradicts
+    (``Certificate.contradicted_by``), by reference class."""
+    bad = [r for r in results if r.get("contradicted")]
+    p(f"certificates whose dual value the design's own verified level contradicts: "
+      f"{len(bad)} ({sum(r['settled'] for r in bad)} at settled references)")
 
 
 def _report_exact(results: list[dict], p) -> None:

@@ -170,6 +170,29 @@ def test_resolve_scope_and_monotonicity():
     assert forced.info.certificate.primal == pytest.approx(lowest, rel=1e-12)
 
 
+def test_dual_contradicted_by_the_verified_loop_is_flagged():
+    """Single-channel LMIs are exact, so a verified level below the certificate's dual
+    contradicts it. COMPleib's AC12 (H-inf): dual 0.097 in gamma^2, the design's own loop
+    0.064 (the library's reference controller reaches 6.5e-4): flagged. The beam's H-inf
+    design (dual 4e-4 above its shifted loop's level; measured against the exact optimum in
+    notebook 03): flagged. SGC 1997's regular H-inf problem and the beam's H2 design: not
+    flagged (their loops lie above their duals); the mixed problem is never checked."""
+    from tests.benchlib import load_plants
+    plant = load_plants()["AC12"]
+    ac12 = hinfsyn_lmi(plant.statespace(), plant.ny, plant.nu).info.certificate
+    assert ac12.contradicted_by is not None and ac12.contradicted_by < 0.8 * ac12.dual
+    assert hinfsyn_lmi(SGC_HINF, 1, 1).info.certificate.contradicted_by is None
+    gp = generalized_plant(Reading())
+    beam = hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon, decay_rate=gp.decay_rate)
+    cert = beam.info.certificate
+    assert cert.contradicted_by is not None
+    assert cert.exact.lower <= cert.contradicted_by < cert.dual * (1 - 1e-4)
+    assert "dual contradicted" in beam.summary()
+    h2 = h2syn_lmi(gp.P_h2, gp.nmeas, gp.ncon, h2_strictly_proper=True, decay_rate=gp.decay_rate)
+    assert h2.info.certificate.contradicted_by is None
+    assert h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3).info.certificate.contradicted_by is None
+
+
 def test_defect_threshold_follows_the_requested_accuracy():
     """A defect of 5e-3 (the LMI-Toolbox emulation's mixed beam design under the second
     environment) is refused at tolerance 1e-8 and accepted at the emulation's 1e-2."""

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -17,7 +18,7 @@ import numpy as np
 
 from ..errors import (InfeasibleError, NotStabilizableError, SolverError, SynthesisError,
                       VerificationError)
-from ..norms import verify
+from ..norms import h2_norm, hinf_norm, verify
 from .conditioning import _candidates
 from .lmis import _base_structure, _FixedXProblem, _nh_zero, _Problem, _Structure, _values
 from .options import (AXIS_RTOL, CAP_RTOL, DECAY_FLOOR_RTOL, EXACT_CHECK_RTOL, MIN_WEIGHT,
@@ -216,6 +217,7 @@ class Synthesizer:
                 error = exc
                 continue
             design = _checked_exact(design, attempts)
+            design = _checked_dual(design, spec, opts)
             info = dataclasses.replace(design.info, attempts=tuple(attempts),
                                        resolve_changes=tuple(c.change for c in changes))
             return dataclasses.replace(design, iterations=iters, solve_time=t_solve,
@@ -431,6 +433,34 @@ def _checked_exact(design: Design, attempts: list[str]) -> Design:
     attempts.append(f"exact optimum dropped: the verified loop reaches gamma1 "
                     f"{design.gamma1:.9g}, below its lower end {np.sqrt(exact.lower):.9g}")
     cert = dataclasses.replace(design.info.certificate, exact=None)
+    return dataclasses.replace(design, info=dataclasses.replace(design.info, certificate=cert))
+
+
+def _checked_dual(design: Design, spec: _Spec, opts: SynthesisOptions) -> Design:
+    """``design`` with ``certificate.contradicted_by`` set if its own verified loop reaches an
+    objective below the certificate's dual value (single-channel problems only, see
+    :class:`~paperlib.synthesis.records.Certificate`).
+
+    The level compared is that of the loop the LMIs bound: with a decay-rate floor sigma, the
+    verified loop shifted by +sigma (its norms are at least the actual loop's). A verified
+    level below the dual by more than :data:`~paperlib.synthesis.options.EXACT_CHECK_RTOL`
+    contradicts it.
+    """
+    if spec.nz_inf and spec.nz2:
+        return design
+    cl = design.closed_loop
+    if opts.decay_rate > 0:
+        cl = ct.ss(np.asarray(cl.A) + opts.decay_rate * np.eye(cl.nstates), cl.B, cl.C, cl.D)
+    with warnings.catch_warnings():   # verification has warned about this loop already
+        warnings.simplefilter("ignore", RuntimeWarning)
+        if spec.nz_inf:
+            level = hinf_norm(cl) ** 2
+        else:
+            level = h2_norm(cl, strictly_proper=spec.h2_strictly_proper) ** 2
+    cert = design.info.certificate
+    if not level < cert.dual * (1 - EXACT_CHECK_RTOL):
+        return design
+    cert = dataclasses.replace(cert, contradicted_by=float(level))
     return dataclasses.replace(design, info=dataclasses.replace(design.info, certificate=cert))
 
 

@@ -114,7 +114,9 @@ RICCATI_STABLE_RTOL = 1e-7
 RICCATI_CONFIRM_STEP = 1e-6
 #: A verified achieved gamma1^2 below the exact bracket's lower end by more than this
 #: (relative) contradicts the bracket, which is then dropped (the achieved norm is computed
-#: to about 1e-9, :func:`paperlib.norms.hinf_norm`).
+#: to about 1e-9, :func:`paperlib.norms.hinf_norm`); a verified level of a single-channel
+#: design below its certificate's dual value by more than this contradicts that dual
+#: (``Certificate.contradicted_by``).
 EXACT_CHECK_RTOL = 1e-6
 
 #: Re-solves of the optimisation stage in the coordinates that balance its own optimum
