@@ -92,7 +92,8 @@ class Certificate:
         and on the beam's mixed problem at lyapunov_scale 0.7 the dual of a solve stopped at
         gap_tol 2e-8 (80 iterations) lay 0.9 % above the primal the default solve reached
         89 iterations later (``tests/benchmark_path_dependence.py``). On COMPleib's AC7
-        (H-inf) the dual, as a level gamma, lay 3.4 % above a verified SLICOT controller's.
+        (H-inf) the dual, as a level gamma, lay 3.4 % above a verified SLICOT controller's
+        (1.2 % after the optimisation stage's re-solves, ``SynthesisOptions.resolve_passes``).
         Repairing the dual point (the least-norm correction to exact dual feasibility) does
         not help: the point sits on the boundary of the dual cone (smallest eigenvalue
         ~1e-12) and the correction (~1e-6) leaves the cone, as expected when the primal
