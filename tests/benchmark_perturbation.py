@@ -107,6 +107,36 @@ def pole_change(p0: np.ndarray, p: np.ndarray) -> float:
     return worst
 
 
+#: Poles within this relative distance of each other form one cluster in :func:`cluster_change`.
+CLUSTER_RTOL = 1e-2
+
+
+def cluster_change(p0: np.ndarray, p: np.ndarray, rtol: float = CLUSTER_RTOL
+                   ) -> tuple[float, float]:
+    """(largest relative change of a single pole, of a cluster's mean) from p0 to p.
+
+    A k-fold pole splits by about the k-th root of a perturbation whatever the controller
+    (the beam's loops have W_s's pole at -0.01 three times and W_T's at -600 twice: in the
+    plant and in the controller's copy of it), so :func:`pole_change` measures the problem's
+    structure there, not the design. A cluster (poles of p0 within ``rtol`` of each other) is
+    compared by its mean, which moves in proportion to the perturbation, over the
+    same number of poles of p nearest to it.
+    """
+    if p0.size != p.size:
+        return float("inf"), float("inf")
+    single = cluster = 0.0
+    for z0 in p0:
+        members = np.abs(p0 - z0) <= rtol * abs(z0)
+        m = int(members.sum())
+        near = p[np.argsort(np.abs(p - z0))[:m]]
+        change = abs(near.mean() - p0[members].mean()) / max(abs(z0), 1e-300)
+        if m == 1:
+            single = max(single, change)
+        else:
+            cluster = max(cluster, change)
+    return single, cluster
+
+
 def main() -> None:
     warnings.simplefilter("ignore")
     seeds = int(sys.argv[1]) if len(sys.argv) > 1 else 10
@@ -127,6 +157,9 @@ def main() -> None:
             for k in ("optimum", "bounds", "achieved"):
                 worst[k] = max(worst[k], float(np.max(np.abs(f[k] / f0[k] - 1))))
             worst["poles"] = max(worst["poles"], pole_change(f0["poles"], f["poles"]))
+            single, cluster = cluster_change(f0["poles"], f["poles"])
+            worst["single poles"] = max(worst.get("single poles", 0.0), single)
+            worst["cluster means"] = max(worst.get("cluster means", 0.0), cluster)
             for k, v in (step(d, gp) if s0 else {}).items():
                 worst_step[k] = max(worst_step[k], abs(v / s0[k] - 1) if s0[k] else abs(v))
         line = ", ".join(f"{k} {v:.1e}" for k, v in worst.items())

@@ -235,10 +235,11 @@ def test_beam_hinf_controller_is_not_bimodal(seed):
     """Seeds 2 and 5 of the perturbation benchmark (relative 1e-10): with the conditioning
     stage's trace factor 2 they gave controllers with a pole at 5.9e4-6.6e4 rad/s (the
     nominal one: 812) and achieved levels 2e-4 above the nominal; from HINF_MIN_RHO_FACTOR on, the
-    same design as the nominal one to 2e-5 (measured 1.7e-5 over 10 seeds)."""
+    same design as the nominal one to 2e-5 (measured 1.7e-5 over 10 seeds). That is the LMI
+    conditioning stage, the fallback of the central controller (``hinf_central=False``)."""
     from benchmark_perturbation import perturbed
     gp = generalized_plant(Reading())
-    kw = dict(decay_rate=gp.decay_rate, synthesizer=Synthesizer(store=None))
+    kw = dict(decay_rate=gp.decay_rate, synthesizer=Synthesizer(store=None), hinf_central=False)
     nominal = hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon, **kw)
     d = hinfsyn_lmi(perturbed(gp.P_hinf, seed), gp.nmeas, gp.ncon, **kw)
     assert d.gamma1 == pytest.approx(nominal.gamma1, rel=2e-5)
@@ -275,3 +276,31 @@ def test_a_contradicted_bracket_is_dropped():
     assert kept.info.certificate.exact is None
     assert notes and "dropped" in notes[0]
     assert _checked_exact(d, []).info.certificate.exact == ex
+
+
+@pytest.mark.parametrize("seed", [2, 5, 9])
+def test_beam_central_hinf_controller_is_a_function_of_the_data(seed):
+    """The default H-inf design of a regular problem is the two-Riccati central controller at
+    (1 + relax) times the exact optimum. Under a 1e-10 relative perturbation of the beam's
+    data (seeds of the perturbation benchmark; 9 once gave a spurious Riccati bracket) its
+    achieved level moves by 2e-10 (measured; the LMI conditioning stage's by 1.7e-5), its
+    fastest pole stays at 1521 rad/s and cond(I - XY / gamma^2) at 1.5e3 (the LMI point's
+    cond(I - XY): 1e11). Asserted: achieved within 1e-8; every single closed-loop pole and
+    the mean of every cluster of near-repeated poles within 1e-5 (measured up to 1.8e-6 and
+    2.1e-7; W_s's pole at -0.01 is a triple pole of the loop and W_T's at -600 a double one,
+    which split by about a root of the perturbation whatever the controller:
+    ``benchmark_perturbation.cluster_change``); and the bound as before."""
+    from benchmark_perturbation import cluster_change, perturbed
+    gp = generalized_plant(Reading())
+    kw = dict(decay_rate=gp.decay_rate, synthesizer=Synthesizer(store=None))
+    nominal = hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon, **kw)
+    d = hinfsyn_lmi(perturbed(gp.P_hinf, seed), gp.nmeas, gp.ncon, **kw)
+    for x in (nominal, d):
+        assert x.info.conditioning == "central"
+        assert x.info.cond_I_minus_XY < 1e5
+        assert x.gamma1_bound ** 2 == pytest.approx(
+            x.info.certificate.exact.upper * (1 + x.info.relax_used), rel=1e-12)
+    assert d.gamma1 == pytest.approx(nominal.gamma1, rel=1e-8)
+    single, cluster = cluster_change(np.linalg.eigvals(np.asarray(nominal.closed_loop.A)),
+                                     np.linalg.eigvals(np.asarray(d.closed_loop.A)))
+    assert single <= 1e-5 and cluster <= 1e-5, (single, cluster)

@@ -15,6 +15,7 @@ import numpy as np
 from ..errors import SynthesisError
 from .lmis import _fixed_x_values, _Structure
 from .options import HINF_MIN_RHO_FACTOR, RELAX_LADDER
+from .riccati import _Central, _central_controller
 from .solver import _solve_with_retries, _status_check
 
 
@@ -27,9 +28,10 @@ class _Candidate:
     iterations: int = 0
     solve_time: float = 0.0
     relax: float = 0.0
-    conditioning: str | None = None     # "fixed X", "X and Y" or None (the optimum itself)
+    conditioning: str | None = None     # "fixed X", "X and Y", "central" or None (the optimum)
     rho: float | None = None
     margin: float | None = None
+    central: _Central | None = None     # a controller given directly (sol then has the level)
 
 
 def _candidates(owner, sol, status, base, values, optimum, opts, tol_used, attempts):
@@ -78,6 +80,31 @@ def _candidates(owner, sol, status, base, values, optimum, opts, tol_used, attem
                              relax, "X and Y", float(rho), margin)
         if k == 0:
             yield _Candidate(sol, status)
+
+
+def _central_candidate(pl, spec, opts, exact, level_factor: float, status: str
+                       ) -> list[_Candidate]:
+    """The central two-Riccati controller at ``(1 + opts.relax)`` times the exact optimum, as
+    the first candidate of an H-inf-alone design that has one (``exact``: the certificate's
+    :class:`~paperlib.synthesis.records.ExactOptimum`, None otherwise), with the conditioning
+    stage on; an empty list otherwise or if it cannot be computed.
+
+    The LMI conditioning stage picks, within the same relaxed level, the point of largest
+    margin of [[Y, I], [I, X]]; that point is not a smooth function of the data where the
+    LMI infimum is not attained (on the beam its fastest controller pole moved between 800
+    and 1200 rad/s under 1e-10 perturbations), while the central controller is
+    (:func:`~paperlib.synthesis.riccati._central_controller`). ``level_factor`` converts the
+    user level gamma1^2 into the solver's mu (the candidate's ``sol`` carries only mu);
+    ``status`` is the optimisation stage's.
+    """
+    if exact is None or not opts.condition or not opts.hinf_central:
+        return []
+    level = exact.upper * (1.0 + opts.relax)
+    central = _central_controller(pl, spec, level)
+    if central is None:
+        return []
+    return [_Candidate({"mu": np.array(level * level_factor)}, status, relax=opts.relax,
+                       conditioning="central", central=central)]
 
 
 def _rho_factors(opts, base: dict) -> tuple[float, ...]:

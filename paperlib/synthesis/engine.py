@@ -8,6 +8,7 @@ original plant (:func:`paperlib.norms.verify`).
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import time
 import warnings
 from dataclasses import dataclass
@@ -19,7 +20,7 @@ import numpy as np
 from ..errors import (InfeasibleError, NotStabilizableError, SolverError, SynthesisError,
                       VerificationError)
 from ..norms import h2_norm, hinf_norm, verify
-from .conditioning import _candidates
+from .conditioning import _candidates, _central_candidate
 from .lmis import _base_structure, _FixedXProblem, _nh_zero, _Problem, _Structure, _values
 from .options import (AXIS_RTOL, CAP_RTOL, DECAY_FLOOR_RTOL, EXACT_CHECK_RTOL, MIN_WEIGHT,
                       RESOLVE_MAX_PASSES, RESOLVE_MIN_GAIN, SynthesisOptions)
@@ -203,8 +204,11 @@ class Synthesizer:
         if spec.mu_max is not None:
             self._check_cap_respected(P, nmeas, ncon, spec, opts, sol, pl)
         error: SynthesisError | None = None
-        for cand in _candidates(self, sol, att.result.status, base, values,
-                                optimum, opts, att.tol, attempts):
+        central = _central_candidate(unprobed, spec, opts, certificate.exact,
+                                     pl.level_factor("inf"), att.result.status)
+        for cand in itertools.chain(central, _candidates(self, sol, att.result.status, base,
+                                                         values, optimum, opts, att.tol,
+                                                         attempts)):
             iters, t_solve = iters + cand.iterations, t_solve + cand.solve_time
             if cand.sol is None:
                 continue
@@ -478,7 +482,11 @@ def _finish(P, pl: _Plant, spec: _Spec, cand, opts: SynthesisOptions,
     """
     n, nw, nu, nz, ny = pl.dims
     sol = cand.sol
-    Ak, Bk, Ck, Dk, cond_xy = _reconstruct(pl, sol)
+    if cand.central is not None:     # a controller given directly (two-Riccati central)
+        c = cand.central
+        Ak, Bk, Ck, Dk, cond_xy = c.Ak, c.Bk, c.Ck, c.Dk, c.cond_coupling
+    else:
+        Ak, Bk, Ck, Dk, cond_xy = _reconstruct(pl, sol)
     Ak, Bk, Ck, Dk = _unscale_controller(pl, Ak, Bk, Ck, Dk)
     Ak = Ak - opts.decay_rate * np.eye(Ak.shape[0])   # K of the shifted plant moved back
     K = ct.ss(Ak, Bk, Ck, Dk, inputs=P.output_labels[nz:], outputs=P.input_labels[nw:], name="K")

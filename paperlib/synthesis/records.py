@@ -165,8 +165,9 @@ class SynthesisInfo:
     nh_fixed_zero : bool
         Nh fixed to 0 (D_cl = 0 on the H2 channel forced by full-rank D12, D21).
     conditioning : str or None
-        Conditioning stage that produced the controller: "fixed X", "X and Y", or None for
-        the optimum itself.
+        Conditioning stage that produced the controller: "fixed X", "X and Y", "central"
+        (H-inf alone with an exact optimum: the two-Riccati central controller at the relaxed
+        exact level, ``SynthesisOptions.hinf_central``), or None for the optimum itself.
     relax_used : float
         Relaxation of the objective that stage was allowed (0 for the optimum).
     rho : float or None
@@ -174,7 +175,8 @@ class SynthesisInfo:
     conditioning_margin : float or None
         Its margin t (smallest eigenvalue bound of [[Y, I], [I, X]]).
     cond_I_minus_XY : float
-        Condition number of I - XY at the reconstructed point.
+        Condition number of I - XY at the reconstructed point (for "central": of
+        I - X Y / gamma^2 of the two Riccati solutions).
     fastest_controller_pole : float
         Largest |pole| of the controller [rad/s].
     verification : str

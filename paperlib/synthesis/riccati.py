@@ -28,10 +28,12 @@ it on its normalised plant before the probe's Lyapunov balancing.
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
+import slycot
 
 from .lmis import _plant_values
 from .options import (RICCATI_CONFIRM_STEP, RICCATI_PSD_RTOL, RICCATI_RANK_RTOL,
@@ -126,6 +128,13 @@ def _achievable(nd: _Normalised, gamma: float, nu: int, ny: int) -> tuple[str, f
     ("indefinite", None) (a Riccati equation, (ii) or (iii)), ("coupling", c) ((iv)); c is
     rho(X Y) / gamma^2 - 1 where both solutions exist (negative where achievable).
     """
+    outcome, c, _ = _solutions(nd, gamma, nu, ny)
+    return outcome, c
+
+
+def _solutions(nd: _Normalised, gamma: float, nu: int, ny: int
+               ) -> tuple[str, float | None, tuple[np.ndarray, np.ndarray] | None]:
+    """:func:`_achievable` with the two Riccati solutions (X, Y) where both exist."""
     A, B1, B2, C1, C2, D11 = nd.A, nd.B1, nd.B2, nd.C1, nd.C2, nd.D11
     nz, nw = D11.shape
     D1 = np.hstack([D11, np.vstack([np.zeros((nz - nu, nu)), np.eye(nu)])])       # [D11 D12]
@@ -134,13 +143,13 @@ def _achievable(nd: _Normalised, gamma: float, nu: int, ny: int) -> tuple[str, f
     R = D1.T @ D1 - np.diag([g2] * nw + [0.0] * nu)
     X, why = _stabilising(A, np.hstack([B1, B2]), C1.T @ C1, R, C1.T @ D1)
     if X is None:
-        return why, None
+        return why, None, None
     Rt = Dd1 @ Dd1.T - np.diag([g2] * nz + [0.0] * ny)
     Y, why = _stabilising(A.T, np.vstack([C1, C2]).T, B1 @ B1.T, Rt, B1 @ Dd1.T)
     if Y is None:
-        return why, None
+        return why, None, None
     c = float(np.abs(np.linalg.eigvals(X @ Y)).max()) / g2 - 1.0
-    return ("achievable" if c < 0 else "coupling"), c
+    return ("achievable" if c < 0 else "coupling"), c, (X, Y)
 
 
 def hinf_optimum(A, B1, B2, C1, D11, D12, C2, D21, upper: float
@@ -188,23 +197,33 @@ def hinf_optimum(A, B1, B2, C1, D11, D12, C2, D21, upper: float
     """
     if not (isinstance(upper, (int, float, np.floating)) and np.isfinite(upper) and upper > 0):
         raise ValueError(f"upper = {upper!r} is out of range: allowed a finite level > 0")
+    scaled = _scaled_normalised(A, B1, B2, C1, D11, D12, C2, D21)
+    if scaled is None:
+        return None
+    nd, k = scaled
+    bracket = _bracket(nd, np.shape(B2)[1], np.shape(C2)[0], float(upper) * k)
+    if bracket is None:
+        return None
+    return bracket[0] / k, bracket[1] / k
+
+
+def _scaled_normalised(A, B1, B2, C1, D11, D12, C2, D21) -> tuple[_Normalised, float] | None:
+    """(:func:`_normalised` data, k) after time, w and z scaling; a level gamma of the plant is
+    ``k gamma`` of the data; None if D12 or D21 is rank deficient.
+
+    Time scaled (s = w0 s', the H-inf norm unchanged), w and z scaled to unit size (the
+    levels scale by k = sw sz): the Riccati solutions stay O(1). Unscaled, w scaled by 1e-6
+    made the filter solution 5e-13 (at round-off), and time scaled by 1e3 made scipy's pencil
+    reordering fail at levels above the optimum.
+    """
     A, B1, B2, C1, D11, D12, C2, D21 = (np.atleast_2d(np.asarray(M, dtype=float))
                                         for M in (A, B1, B2, C1, D11, D12, C2, D21))
-    # time scaled (s = w0 s', the H-inf norm unchanged), w and z scaled to unit size (the
-    # levels scale by sw sz): the Riccati solutions stay O(1). Unscaled, w scaled by 1e-6 made
-    # the filter solution 5e-13 (at round-off), and time scaled by 1e3 made scipy's pencil
-    # reordering fail at levels above the optimum
     w0 = _auto_time_scale(A)
     A, B1, B2 = A / w0, B1 / w0, B2 / w0
     sw = 1.0 / max(float(np.linalg.norm(np.vstack([B1, D21]), 2)), np.finfo(float).tiny)
     sz = 1.0 / max(float(np.linalg.norm(np.hstack([C1, D12]), 2)), np.finfo(float).tiny)
     nd = _normalised(A, sw * B1, B2, sz * C1, sw * sz * D11, sz * D12, C2, sw * D21)
-    if nd is None:
-        return None
-    bracket = _bracket(nd, np.shape(B2)[1], np.shape(C2)[0], float(upper) * sw * sz)
-    if bracket is None:
-        return None
-    return bracket[0] / (sw * sz), bracket[1] / (sw * sz)
+    return None if nd is None else (nd, sw * sz)
 
 
 def _bracket(nd: _Normalised, nu: int, ny: int, upper: float) -> tuple[float, float] | None:
@@ -257,6 +276,66 @@ def _bracket(nd: _Normalised, nu: int, ny: int, upper: float) -> tuple[float, fl
                 c_hi *= 0.5
             side = -1
     return None if why == "indefinite" else (lo, hi)
+
+
+@dataclass(frozen=True)
+class _Central:
+    """Glover and Doyle's central controller of the normalised plant at one level.
+
+    ``Ak, Bk, Ck, Dk`` in the units of the engine's normalised plant (undone by
+    :func:`~paperlib.synthesis.reconstruct._unscale_controller`); ``cond_coupling`` is
+    cond(I - X Y / gamma^2) of the two Riccati solutions there (the matrix the central
+    formulas invert, the counterpart of the LMI reconstruction's I - XY).
+    """
+
+    Ak: np.ndarray
+    Bk: np.ndarray
+    Ck: np.ndarray
+    Dk: np.ndarray
+    cond_coupling: float
+
+
+def _central_controller(pl: _Plant, spec: _Spec, level: float) -> _Central | None:
+    """The central H-inf controller at the objective ``level`` (gamma1^2, user units), or None.
+
+    SLICOT's SB10FD (Glover and Doyle 1988 in the general form with D11 != 0; Zhou, Doyle and
+    Glover 1996, Theorem 17.1) on the engine's normalised plant ``pl`` (time, input and
+    output scaled; before the probe's Lyapunov balancing, as :func:`_exact_level`). Among all
+    controllers reaching the level it is one defined by the data alone, a smooth function of
+    them where the Riccati conditions hold with margin. Measured on the beam at 1.001 times the exact
+    optimum, 10 seeds of 1e-10 relative perturbations (``tests/benchmark_perturbation.py``):
+    the achieved level moves by 2e-10 instead of 1.7e-5 (the LMI conditioning stage's
+    controller) and the fastest controller pole stays at 1521 rad/s (800-1200 before). None
+    if SB10FD refuses the data or the Riccati solutions are not found at the level.
+    """
+    v = _plant_values(pl, spec)
+    cols = list(spec.columns("inf", v["B1"].shape[1]))
+    B1, D11, D21 = v["B1"][:, cols], v["D11_inf"][:, cols], v["D21"][:, cols]
+    C1, D12, B2, C2 = v["C1_inf"], v["D12_inf"], v["B2"], v["C2"]
+    (nz, nw), nu, ny = D11.shape, B2.shape[1], C2.shape[0]
+    gamma = float(np.sqrt(level * pl.level_factor("inf")))
+    scaled = _scaled_normalised(v["A"], B1, B2, C1, D11, D12, C2, D21)
+    if scaled is None:
+        return None
+    nd, k = scaled
+    outcome, _, sols = _solutions(nd, gamma * k, nu, ny)
+    if outcome != "achievable":
+        return None
+    X, Y = sols
+    coupling = np.eye(X.shape[0]) - X @ Y / (gamma * k) ** 2
+    D = np.block([[D11, D12], [D21, np.zeros((ny, nu))]])
+    try:
+        with warnings.catch_warnings():   # a SLICOT warning (inaccurate result) refuses it
+            warnings.simplefilter("error", slycot.exceptions.SlycotWarning)
+            Ak, Bk, Ck, Dk, _ = slycot.sb10fd(v["A"].shape[0], nw + nu, nz + ny, nu, ny,
+                                              gamma, v["A"], np.hstack([B1, B2]),
+                                              np.vstack([C1, C2]), D)
+    except (slycot.exceptions.SlycotError, slycot.exceptions.SlycotWarning, ValueError,
+            ArithmeticError):
+        return None
+    if not all(np.all(np.isfinite(M)) for M in (Ak, Bk, Ck, Dk)):
+        return None
+    return _Central(Ak, Bk, Ck, Dk, float(np.linalg.cond(coupling)))
 
 
 def _exact_level(pl: _Plant, spec: _Spec, opts: SynthesisOptions, objective: float
