@@ -16,20 +16,27 @@ and norms, < 1e-4 for poles, < 1e-3 for step metrics.
 Measured on 2 cores, default OpenBLAS. Before (3 seeds, no floor, conditioning stage at 1e-6 /
 gap 1e-2), 2026-12-17 (10 seeds, floor 5e-3 rad/s, conditioning at 1e-9 / 1e-8),
 2026-12-18 (10 seeds; the H-inf design's conditioning stage measured from the exact optimum
-of :mod:`paperlib.synthesis.riccati`; the other designs are unchanged) and 2026-12-24
+of :mod:`paperlib.synthesis.riccati`; the other designs are unchanged), 2026-12-24
 (another machine: the probe solved at the main solve's LMI margins, the Riccati search
-confirming each failed level; da7f7a0 for H-inf, 8d864dc for the others):
+confirming each failed level; da7f7a0 for H-inf, 8d864dc for the others) and the same day
+later (the single-objective designs return the Riccati controllers: the central H-inf one
+at the relaxed exact level, the optimal H2 one at the exact H2 optimum of
+:mod:`paperlib.synthesis.h2exact`; mixed and scaled unchanged):
 
-=======  =====================================  =====================================  =====================================  ===========================  =======================
-design   optimum                                bounds                                 achieved                               poles                        step overshoot
-=======  =====================================  =====================================  =====================================  ===========================  =======================
-hinf     4.3e-4 -> 3.7e-4 -> 3.7e-4 -> 2.6e-4   2.9e-4 -> 1.9e-4 -> 7.1e-8 -> 1.2e-8   3.8e-4 -> 2.2e-4 -> 3.7e-5 -> 1.7e-5   0.18 -> 0.37 -> 0.84 -> 0.46
-h2       2.0e-4 -> 9.9e-6 -> 8.7e-6             1.2e-4 -> 5.0e-6 -> 4.4e-6             6.9e-5 -> 6.3e-6 -> 5.2e-6             0.091 -> 0.042 -> 0.021
-mixed    9.1e-5 -> 3.9e-5 -> 2.0e-5             7.0e-4 -> 2.2e-5 -> 1.4e-5             1.0e-3 -> 2.9e-5 -> 2.6e-5             0.068 -> 0.022 -> 0.015
-scaled   7.7e-5 -> 3.0e-5 -> 1.6e-5             2.5e-3 -> 1.9e-5 -> 1.0e-5             5.0e-3 -> 7.2e-5 -> 3.7e-5             0.37 -> 0.11 -> 0.054        0.19 -> 9.9e-3 -> 7.3e-3
-=======  =====================================  =====================================  =====================================  ===========================  =======================
+=======  ================================================  ================================================  ================================================  =====================================================  =======================
+design   optimum                                           bounds                                            achieved                                          poles (nearest; last: single / cluster means)          step overshoot
+=======  ================================================  ================================================  ================================================  =====================================================  =======================
+hinf     4.3e-4 -> 3.7e-4 -> 3.7e-4 -> 2.6e-4 -> 2.6e-4    2.9e-4 -> 1.9e-4 -> 7.1e-8 -> 1.2e-8 -> 2.1e-10   3.8e-4 -> 2.2e-4 -> 3.7e-5 -> 1.7e-5 -> 3.7e-10   0.18 -> 0.37 -> 0.84 -> 0.46 -> 2.3e-6 / 2.7e-7
+h2       2.0e-4 -> 9.9e-6 -> 8.7e-6 -> 8.7e-6              1.2e-4 -> 5.0e-6 -> 4.4e-6 -> 7.8e-9              6.9e-5 -> 6.3e-6 -> 5.2e-6 -> 2.1e-7              0.091 -> 0.042 -> 0.021 -> 3.4e-10 / 9.9e-10
+mixed    9.1e-5 -> 3.9e-5 -> 2.0e-5                        7.0e-4 -> 2.2e-5 -> 1.4e-5                        1.0e-3 -> 2.9e-5 -> 2.6e-5                        0.068 -> 0.022 -> 0.015 (0.015 / 5.4e-4)
+scaled   7.7e-5 -> 3.0e-5 -> 1.6e-5                        2.5e-3 -> 1.9e-5 -> 1.0e-5                        5.0e-3 -> 7.2e-5 -> 3.7e-5                        0.37 -> 0.11 -> 0.054 (0.054 / 1.1e-5)                 0.19 -> 9.9e-3 -> 7.3e-3
+=======  ================================================  ================================================  ================================================  =====================================================  =======================
 
-The goal is not met. The H-inf bound is a property of the problem (before the confirmation
+The goal is met by the two single-objective designs (the "optimum" column there is the LMI
+solver's own stopping point, which no longer enters their bounds or controllers; a k-fold
+closed-loop pole, W_s's at -0.01 three times and W_T's at -600 twice, splits by a root of the
+perturbation whatever the controller, hence the cluster means: :func:`cluster_change`), not by
+the mixed and scaled ones, which have no exact method. The H-inf bound is a property of the problem (before the confirmation
 step, seed 9 gave a bracket 1.2e-3 too high: a spurious Riccati failure); the optimum column
 is still the solver's own stopping point (the certificate's primal), 0.27 % above the exact
 optimum on the beam. The H-inf controller was bimodal on 8d864dc: the conditioning stage's

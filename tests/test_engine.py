@@ -151,13 +151,14 @@ def test_inconsistent_certificate_is_refused():
 
 
 def test_resolve_scope_and_monotonicity():
-    """By default only single-channel problems without an exact optimum are re-solved: SGC's
-    H2 problem is, its regular H-inf problem (exact bracket) and its mixed problem are not.
-    Forced on the mixed problem, every re-solve is recorded, the kept objective is the lowest
-    seen, and the passes stop after the first gain below RESOLVE_MIN_GAIN."""
-    from paperlib.synthesis.options import RESOLVE_MAX_PASSES, RESOLVE_MIN_GAIN
+    """By default only single-channel problems without an exact optimum are re-solved
+    (COMPleib's AC7 and ROC2 H-inf: tests/test_benchlib.py); SGC's regular H-inf and H2
+    problems (exact optima) and its mixed problem are not. Forced on the mixed problem,
+    every re-solve is recorded, the kept objective is the lowest seen, and the passes stop
+    after the first gain below RESOLVE_MIN_GAIN."""
+    from paperlib.synthesis.options import RESOLVE_MIN_GAIN
     h2 = h2syn_lmi(SGC_H2, 1, 1)
-    assert 1 <= len(h2.info.resolve_changes) <= RESOLVE_MAX_PASSES
+    assert h2.info.certificate.exact is not None and h2.info.resolve_changes == ()
     hinf = hinfsyn_lmi(SGC_HINF, 1, 1)
     assert hinf.info.certificate.exact is not None and hinf.info.resolve_changes == ()
     mixed = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3)
@@ -175,8 +176,9 @@ def test_dual_contradicted_by_the_verified_loop_is_flagged():
     contradicts it. COMPleib's AC12 (H-inf): dual 0.097 in gamma^2, the design's own loop
     0.064 (the library's reference controller reaches 6.5e-4): flagged. The beam's H-inf
     design (dual 4e-4 above its shifted loop's level; measured against the exact optimum in
-    notebook 03): flagged. SGC 1997's regular H-inf problem and the beam's H2 design: not
-    flagged (their loops lie above their duals); the mixed problem is never checked."""
+    notebook 03) and its H2 design (its optimal controller reaches the exact optimum, 3.5e-5
+    below the dual): flagged. SGC 1997's regular H-inf problem: not flagged (its loop lies
+    above its dual); the mixed problem is never checked."""
     from tests.benchlib import load_plants
     plant = load_plants()["AC12"]
     ac12 = hinfsyn_lmi(plant.statespace(), plant.ny, plant.nu).info.certificate
@@ -189,7 +191,9 @@ def test_dual_contradicted_by_the_verified_loop_is_flagged():
     assert cert.exact.lower <= cert.contradicted_by < cert.dual * (1 - 1e-4)
     assert "dual contradicted" in beam.summary()
     h2 = h2syn_lmi(gp.P_h2, gp.nmeas, gp.ncon, h2_strictly_proper=True, decay_rate=gp.decay_rate)
-    assert h2.info.certificate.contradicted_by is None
+    c2 = h2.info.certificate    # the H2 optimal controller reaches the exact optimum, 3.5e-5 below the dual
+    assert c2.contradicted_by == pytest.approx(c2.exact.upper, rel=1e-6)   # norm to ~1e-7
+    assert c2.contradicted_by < c2.dual * (1 - 1e-5)
     assert h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3).info.certificate.contradicted_by is None
 
 
@@ -237,10 +241,12 @@ def test_options_object_and_overrides():
 def test_info_is_a_typed_record():
     """The design carries a SynthesisInfo (no free-form dictionary): a misspelt field is an
     AttributeError, not a silently missing key."""
-    d = h2syn_lmi(SGC_H2, 1, 1)
+    d = h2syn_lmi(SGC_H2, 1, 1, riccati_controller=False)
     assert isinstance(d, Design) and isinstance(d.info, SynthesisInfo)
     assert d.info.conditioning in ("fixed X", "X and Y", None)
     assert d.info.cond_I_minus_XY >= 1.0
+    optimal = h2syn_lmi(SGC_H2, 1, 1)     # the H2 optimal controller: no I - XY inverted
+    assert optimal.info.conditioning == "H2 optimal" and optimal.info.cond_I_minus_XY is None
     assert not hasattr(d, "diagnostics")
     with pytest.raises(AttributeError):
         d.info.conditoning   # noqa: B018

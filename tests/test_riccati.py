@@ -18,10 +18,12 @@ from hypothesis import strategies as st
 from slycot import sb10ad
 
 from paperlib.plant import Reading, generalized_plant
-from paperlib.synthesis import ExactOptimum, Synthesizer, hinfsyn_lmi, h2hinfsyn_lmi
-from paperlib.synthesis.engine import _checked_exact
+from paperlib.synthesis import ExactOptimum, Synthesizer, h2hinfsyn_lmi, h2syn_lmi, hinfsyn_lmi
+from paperlib.synthesis.engine import _checked_certificate
+from paperlib.synthesis.options import SynthesisOptions
+from paperlib.synthesis.preprocess import _Spec
 from paperlib.synthesis.riccati import hinf_optimum
-from test_synthesis import SGC_HINF, SGC_HINF_OPT, SGC_MIXED, random_plant
+from test_synthesis import SGC_H2, SGC_H2_OPT, SGC_HINF, SGC_HINF_OPT, SGC_MIXED, random_plant
 
 #: Agreement with SLICOT's bisection (tolerance 1e-12), measured: 4e-11 .. 1e-10 relative on
 #: SGC 1997 and eight random plants; over 1800 random plants (seeds 0-599, three D11) all
@@ -236,10 +238,10 @@ def test_beam_hinf_controller_is_not_bimodal(seed):
     stage's trace factor 2 they gave controllers with a pole at 5.9e4-6.6e4 rad/s (the
     nominal one: 812) and achieved levels 2e-4 above the nominal; from HINF_MIN_RHO_FACTOR on, the
     same design as the nominal one to 2e-5 (measured 1.7e-5 over 10 seeds). That is the LMI
-    conditioning stage, the fallback of the central controller (``hinf_central=False``)."""
+    conditioning stage, the fallback of the central controller (``riccati_controller=False``)."""
     from benchmark_perturbation import perturbed
     gp = generalized_plant(Reading())
-    kw = dict(decay_rate=gp.decay_rate, synthesizer=Synthesizer(store=None), hinf_central=False)
+    kw = dict(decay_rate=gp.decay_rate, synthesizer=Synthesizer(store=None), riccati_controller=False)
     nominal = hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon, **kw)
     d = hinfsyn_lmi(perturbed(gp.P_hinf, seed), gp.nmeas, gp.ncon, **kw)
     assert d.gamma1 == pytest.approx(nominal.gamma1, rel=2e-5)
@@ -272,10 +274,11 @@ def test_a_contradicted_bracket_is_dropped():
     cert = dataclasses.replace(d.info.certificate, exact=wrong)
     bad = dataclasses.replace(d, info=dataclasses.replace(d.info, certificate=cert))
     notes: list[str] = []
-    kept = _checked_exact(bad, notes)
+    spec, opts = _Spec(nz_inf=1, nz2=0, c_mu=1.0, c_nu=0.0), SynthesisOptions()
+    kept = _checked_certificate(bad, spec, opts, notes)
     assert kept.info.certificate.exact is None
     assert notes and "dropped" in notes[0]
-    assert _checked_exact(d, []).info.certificate.exact == ex
+    assert _checked_certificate(d, spec, opts, []).info.certificate.exact == ex
 
 
 @pytest.mark.parametrize("seed", [2, 5, 9])
@@ -304,3 +307,45 @@ def test_beam_central_hinf_controller_is_a_function_of_the_data(seed):
     single, cluster = cluster_change(np.linalg.eigvals(np.asarray(nominal.closed_loop.A)),
                                      np.linalg.eigvals(np.asarray(d.closed_loop.A)))
     assert single <= 1e-5 and cluster <= 1e-5, (single, cluster)
+
+
+def test_sgc_h2_exact_optimum_and_optimal_controller():
+    """SGC 1997's H2 problem is regular with D11 = 0, so Lemma 1's D_2c = 0 forces D_K = 0 and
+    the exact optimum is the H2 Riccati solution's (paperlib.synthesis.h2exact): it matches
+    the published 7.7484 to its digits, the LMI solver's own optimum lies above it, and the
+    returned controller is the optimal one, reaching it (verified independently)."""
+    d = h2syn_lmi(SGC_H2, 1, 1)
+    ex = d.info.certificate.exact
+    assert ex is not None and "D_K = 0" in ex.method
+    assert ex.lower <= ex.upper <= ex.lower * (1 + 1e-9)
+    assert np.sqrt(ex.upper) == pytest.approx(SGC_H2_OPT, abs=1e-4)
+    assert d.info.certificate.primal >= ex.lower
+    assert d.info.conditioning == "H2 optimal" and d.info.relax_used == 0.0
+    assert d.gamma2 == pytest.approx(np.sqrt(ex.upper), rel=1e-8)
+    assert d.gamma2_bound == pytest.approx(np.sqrt(ex.upper), rel=1e-12)
+
+
+@pytest.mark.parametrize("seed", [2, 9])
+def test_beam_h2_optimal_controller_is_a_function_of_the_data(seed):
+    """The beam's H2 problem (D_K free: W_s(inf) n reaches z_s directly) has its exact
+    optimum by a scalar search over D_K, bracketed by convexity (measured width 1.5e-8 in
+    gamma2^2; gamma2* = 0.1341053, the LMI solver's optimum 1.8e-5 above). Under 1e-10
+    perturbations the bound moved by 7.8e-9 and the poles by 3.3e-10 (single) and 8.2e-10
+    (cluster means); asserted: bound within 1e-7, poles within 1e-6, achieved within 1e-6
+    (the achieved H2 norm of this ill-conditioned realization is computed to about 1e-7)."""
+    from benchmark_perturbation import cluster_change, perturbed
+    gp = generalized_plant(Reading())
+    kw = dict(h2_strictly_proper=True, decay_rate=gp.decay_rate,
+              synthesizer=Synthesizer(store=None))
+    nominal = h2syn_lmi(gp.P_h2, gp.nmeas, gp.ncon, **kw)
+    d = h2syn_lmi(perturbed(gp.P_h2, seed), gp.nmeas, gp.ncon, **kw)
+    for x in (nominal, d):
+        ex = x.info.certificate.exact
+        assert x.info.conditioning == "H2 optimal"
+        assert ex.lower <= ex.upper <= ex.lower * (1 + 1e-7)
+        assert x.info.certificate.primal >= ex.lower
+    assert d.gamma2_bound == pytest.approx(nominal.gamma2_bound, rel=1e-7)
+    assert d.gamma2 == pytest.approx(nominal.gamma2, rel=1e-6)
+    single, cluster = cluster_change(np.linalg.eigvals(np.asarray(nominal.closed_loop.A)),
+                                     np.linalg.eigvals(np.asarray(d.closed_loop.A)))
+    assert single <= 1e-6 and cluster <= 1e-6, (single, cluster)

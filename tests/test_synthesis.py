@@ -29,7 +29,8 @@ RTOL_BOUND = 1e-3  # verify_rtol default: achieved may exceed the bound by 0.1 %
 
 
 #: The fixed-X conditioning stage (off by default) at the tolerances it was validated at.
-FIXED_X = dict(condition_fixed_x=True, condition_tol=1e-6, condition_gap_tol=1e-2)
+FIXED_X = dict(condition_fixed_x=True, condition_tol=1e-6, condition_gap_tol=1e-2,
+               riccati_controller=False)   # the LMI conditioning stage under test
 
 
 @pytest.fixture(autouse=True)

@@ -15,7 +15,7 @@ import numpy as np
 from ..errors import SynthesisError
 from .lmis import _fixed_x_values, _Structure
 from .options import HINF_MIN_RHO_FACTOR, RELAX_LADDER
-from .riccati import _Central, _central_controller
+from .riccati import _central_controller, _RiccatiController
 from .solver import _solve_with_retries, _status_check
 
 
@@ -28,10 +28,10 @@ class _Candidate:
     iterations: int = 0
     solve_time: float = 0.0
     relax: float = 0.0
-    conditioning: str | None = None     # "fixed X", "X and Y", "central" or None (the optimum)
+    conditioning: str | None = None     # "fixed X", "X and Y", "central", "H2 optimal", None
     rho: float | None = None
     margin: float | None = None
-    central: _Central | None = None     # a controller given directly (sol then has the level)
+    riccati: _RiccatiController | None = None   # a controller given directly (sol: the level)
 
 
 def _candidates(owner, sol, status, base, values, optimum, opts, tol_used, attempts):
@@ -82,29 +82,38 @@ def _candidates(owner, sol, status, base, values, optimum, opts, tol_used, attem
             yield _Candidate(sol, status)
 
 
-def _central_candidate(pl, spec, opts, exact, level_factor: float, status: str
-                       ) -> list[_Candidate]:
-    """The central two-Riccati controller at ``(1 + opts.relax)`` times the exact optimum, as
-    the first candidate of an H-inf-alone design that has one (``exact``: the certificate's
-    :class:`~paperlib.synthesis.records.ExactOptimum`, None otherwise), with the conditioning
-    stage on; an empty list otherwise or if it cannot be computed.
+def _riccati_candidates(pl, scaled_pl, spec, opts, exact, h2, status: str
+                        ) -> list[_Candidate]:
+    """The Riccati controller of a single-channel problem with an exact optimum, as the first
+    candidate (``opts.riccati_controller``, with the conditioning stage on); [] otherwise or
+    if it cannot be computed.
 
-    The LMI conditioning stage picks, within the same relaxed level, the point of largest
-    margin of [[Y, I], [I, X]]; that point is not a smooth function of the data where the
-    LMI infimum is not attained (on the beam its fastest controller pole moved between 800
-    and 1200 rad/s under 1e-10 perturbations), while the central controller is
-    (:func:`~paperlib.synthesis.riccati._central_controller`). ``level_factor`` converts the
-    user level gamma1^2 into the solver's mu (the candidate's ``sol`` carries only mu);
-    ``status`` is the optimisation stage's.
+    H-inf alone: the central controller at ``(1 + opts.relax)`` times the exact optimum
+    (``exact``: the certificate's :class:`~paperlib.synthesis.records.ExactOptimum`),
+    computed on ``pl`` (:func:`~paperlib.synthesis.riccati._central_controller`). H2 alone:
+    ``h2``, the optimal controller found with the exact optimum
+    (:class:`~paperlib.synthesis.h2exact._H2Exact`), at that optimum (it is attained). The
+    LMI conditioning stage picks, within a relaxed level, the point of largest margin of
+    [[Y, I], [I, X]]; that point is not a smooth function of the data where the LMI infimum
+    is not attained (on the beam the H-inf design's fastest controller pole moved between
+    800 and 1200 rad/s under 1e-10 perturbations), the Riccati controllers are. The
+    candidate's ``sol`` carries only the level, in the units of ``scaled_pl`` (the plant
+    the design is finished on); ``status`` is the optimisation stage's.
     """
-    if exact is None or not opts.condition or not opts.hinf_central:
+    if exact is None or not opts.condition or not opts.riccati_controller:
         return []
-    level = exact.upper * (1.0 + opts.relax)
-    central = _central_controller(pl, spec, level)
-    if central is None:
+    if spec.nz_inf:
+        level, relax = exact.upper * (1.0 + opts.relax), opts.relax
+        controller, label, key = _central_controller(pl, spec, level), "central", "mu"
+    else:
+        if h2 is None:
+            return []
+        level, relax, controller, label, key = exact.upper, 0.0, h2.controller, "H2 optimal", "nu"
+    if controller is None:
         return []
-    return [_Candidate({"mu": np.array(level * level_factor)}, status, relax=opts.relax,
-                       conditioning="central", central=central)]
+    factor = scaled_pl.level_factor("inf" if spec.nz_inf else "2")
+    return [_Candidate({key: np.array(level * factor)}, status, relax=relax,
+                       conditioning=label, riccati=controller)]
 
 
 def _rho_factors(opts, base: dict) -> tuple[float, ...]:

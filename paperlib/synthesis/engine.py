@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import (InfeasibleError, NotStabilizableError, SolverError, SynthesisError,
                       VerificationError)
 from ..norms import h2_norm, hinf_norm, verify
-from .conditioning import _candidates, _central_candidate
+from .conditioning import _candidates, _riccati_candidates
 from .lmis import _base_structure, _FixedXProblem, _nh_zero, _Problem, _Structure, _values
 from .options import (AXIS_RTOL, CAP_RTOL, DECAY_FLOOR_RTOL, EXACT_CHECK_RTOL, MIN_WEIGHT,
                       RESOLVE_MAX_PASSES, RESOLVE_MIN_GAIN, SynthesisOptions)
@@ -28,6 +28,7 @@ from .preprocess import (_as_statespace, _check_stabilizable, _Plant, _prepare, 
                          _Spec)
 from .reconstruct import _exact_d2_zero, _reconstruct, _unscale_controller
 from .records import Certificate, Design, ExactOptimum, SynthesisInfo
+from .h2exact import _H2Exact, _h2_exact
 from .riccati import _exact_level
 from .scaling import _balanced_at, _scaled_by_probe
 from .solver import Attempts, SolveResult, _defect_check, _solve_with_retries
@@ -185,8 +186,9 @@ class Synthesizer:
         certificate = _certificate(att.result, spec, att.tol, values["objective_unit"])
         iters, t_solve = att.iterations + it0, att.solve_time + ts0
         sol = prob.values()
-        certificate, optimum = _with_exact(certificate, unprobed, spec, opts,
-                                           values["objective_unit"], att.result.primal)
+        certificate, optimum, h2 = _with_exact(certificate, unprobed, spec, opts,
+                                               values["objective_unit"], att.result.primal,
+                                               sol.get("Nh"))
         attempts: list[str] = []
         best = _Optimum(pl, values, att, sol)
         best, changes = _resolved(prob, best, spec, opts, _passes(spec, opts, certificate),
@@ -204,9 +206,9 @@ class Synthesizer:
         if spec.mu_max is not None:
             self._check_cap_respected(P, nmeas, ncon, spec, opts, sol, pl)
         error: SynthesisError | None = None
-        central = _central_candidate(unprobed, spec, opts, certificate.exact,
-                                     pl.level_factor("inf"), att.result.status)
-        for cand in itertools.chain(central, _candidates(self, sol, att.result.status, base,
+        direct = _riccati_candidates(unprobed, pl, spec, opts, certificate.exact, h2,
+                                     att.result.status)
+        for cand in itertools.chain(direct, _candidates(self, sol, att.result.status, base,
                                                          values, optimum, opts, att.tol,
                                                          attempts)):
             iters, t_solve = iters + cand.iterations, t_solve + cand.solve_time
@@ -220,8 +222,7 @@ class Synthesizer:
                 attempts.append(f"relax {cand.relax:g}: {exc.status}")
                 error = exc
                 continue
-            design = _checked_exact(design, attempts)
-            design = _checked_dual(design, spec, opts)
+            design = _checked_certificate(design, spec, opts, attempts)
             info = dataclasses.replace(design.info, attempts=tuple(attempts),
                                        resolve_changes=tuple(c.change for c in changes))
             return dataclasses.replace(design, iterations=iters, solve_time=t_solve,
@@ -404,67 +405,71 @@ def _certificate(res: SolveResult, spec: _Spec, tol: float, unit: float) -> Cert
 
 
 def _with_exact(certificate: Certificate, pl: _Plant, spec: _Spec, opts: SynthesisOptions,
-                unit: float, primal: float) -> tuple[Certificate, float]:
-    """The certificate with the exact optimum where it exists, and the conditioning stage's
+                unit: float, primal: float, dk: np.ndarray | None
+                ) -> tuple[Certificate, float, _H2Exact | None]:
+    """The certificate with the exact optimum where it exists, the conditioning stage's
     reference objective in solver units (``unit`` converts to user units): the exact
-    bracket's upper end, else the solver's ``primal``.
+    bracket's upper end, else the solver's ``primal``; and for H2 alone the exact optimum's
+    record with its optimal controller (:func:`~paperlib.synthesis.h2exact._h2_exact`,
+    searched from the LMI optimum's D_K ``dk``), else None.
 
-    The bracket is computed on ``pl`` before the probe's Lyapunov balancing
+    The optimum is computed on ``pl`` before the probe's Lyapunov balancing
     (:func:`~paperlib.synthesis.riccati._exact_level`): that balancing suits the LMI's
     variables, not the Riccati solutions (on the beam with its inputs scaled by 1e3 it made
     a zero eigenvalue of the control solution come out at -2.5e-6 of its norm, and the
     bisection stopped 0.2 % above the optimum).
     """
-    level = _exact_level(pl, spec, opts, certificate.primal)
+    h2 = None if spec.nz_inf else _h2_exact(pl, spec, opts, dk)
+    if h2 is not None:
+        level, method = (h2.lower, h2.upper), h2.method
+    else:
+        level = _exact_level(pl, spec, opts, certificate.primal)
+        method = "two-Riccati gamma-iteration (regular problem)"
     if level is None:
-        return certificate, primal
-    exact = ExactOptimum(lower=level[0], upper=level[1],
-                         method="two-Riccati gamma-iteration (regular problem)")
-    return dataclasses.replace(certificate, exact=exact), level[1] / unit
+        return certificate, primal, None
+    exact = ExactOptimum(lower=level[0], upper=level[1], method=method)
+    return dataclasses.replace(certificate, exact=exact), level[1] / unit, h2
 
 
-def _checked_exact(design: Design, attempts: list[str]) -> Design:
-    """``design`` without its exact optimum if the verified loop contradicts it.
-
-    No controller reaches a level below the exact bracket, so a verified achieved norm below
-    it (beyond round-off, :data:`~paperlib.synthesis.options.EXACT_CHECK_RTOL`) means the
-    Riccati tests misjudged the problem: the bracket is dropped (noted in ``attempts``)
-    rather than passed on as a false certificate.
-    """
-    exact = design.info.certificate.exact
-    if exact is None or design.gamma1 ** 2 >= exact.lower * (1 - EXACT_CHECK_RTOL):
-        return design
-    attempts.append(f"exact optimum dropped: the verified loop reaches gamma1 "
-                    f"{design.gamma1:.9g}, below its lower end {np.sqrt(exact.lower):.9g}")
-    cert = dataclasses.replace(design.info.certificate, exact=None)
-    return dataclasses.replace(design, info=dataclasses.replace(design.info, certificate=cert))
-
-
-def _checked_dual(design: Design, spec: _Spec, opts: SynthesisOptions) -> Design:
-    """``design`` with ``certificate.contradicted_by`` set if its own verified loop reaches an
-    objective below the certificate's dual value (single-channel problems only, see
-    :class:`~paperlib.synthesis.records.Certificate`).
-
-    The level compared is that of the loop the LMIs bound: with a decay-rate floor sigma, the
-    verified loop shifted by +sigma (its norms are at least the actual loop's). A verified
-    level below the dual by more than :data:`~paperlib.synthesis.options.EXACT_CHECK_RTOL`
-    contradicts it.
-    """
-    if spec.nz_inf and spec.nz2:
-        return design
+def _bounded_level(design: Design, spec: _Spec, opts: SynthesisOptions) -> float:
+    """The verified objective (gamma^2) of the loop a single-channel design's LMIs bound:
+    with a decay-rate floor sigma, the verified loop shifted by +sigma (its norms are at
+    least the actual loop's, so the actual ones may lie below the problem's optimum)."""
     cl = design.closed_loop
     if opts.decay_rate > 0:
         cl = ct.ss(np.asarray(cl.A) + opts.decay_rate * np.eye(cl.nstates), cl.B, cl.C, cl.D)
     with warnings.catch_warnings():   # verification has warned about this loop already
         warnings.simplefilter("ignore", RuntimeWarning)
         if spec.nz_inf:
-            level = hinf_norm(cl) ** 2
-        else:
-            level = h2_norm(cl, strictly_proper=spec.h2_strictly_proper) ** 2
-    cert = design.info.certificate
-    if not level < cert.dual * (1 - EXACT_CHECK_RTOL):
+            return hinf_norm(cl) ** 2
+        return h2_norm(cl, strictly_proper=spec.h2_strictly_proper) ** 2
+
+
+def _checked_certificate(design: Design, spec: _Spec, opts: SynthesisOptions,
+                         attempts: list[str]) -> Design:
+    """``design`` with its certificate checked against its own verified loop (single-channel
+    problems only: there the LMIs are exact, so no controller beats their optimum).
+
+    - An exact optimum whose lower end the loop's level (:func:`_bounded_level`) lies below,
+      beyond round-off (:data:`~paperlib.synthesis.options.EXACT_CHECK_RTOL`), means the
+      Riccati tests misjudged the problem: it is dropped (noted in ``attempts``) rather than
+      passed on as a false certificate.
+    - A dual value above the loop's level (by more than the same tolerance) is contradicted:
+      ``certificate.contradicted_by`` is set to that level (see
+      :class:`~paperlib.synthesis.records.Certificate`).
+    """
+    if spec.nz_inf and spec.nz2:
         return design
-    cert = dataclasses.replace(cert, contradicted_by=float(level))
+    level = float(_bounded_level(design, spec, opts))
+    cert = design.info.certificate
+    name = "gamma1" if spec.nz_inf else "gamma2"
+    if cert.exact is not None and level < cert.exact.lower * (1 - EXACT_CHECK_RTOL):
+        attempts.append(f"exact optimum dropped: the verified loop reaches {name} "
+                        f"{np.sqrt(level):.9g}, below its lower end "
+                        f"{np.sqrt(cert.exact.lower):.9g}")
+        cert = dataclasses.replace(cert, exact=None)
+    if level < cert.dual * (1 - EXACT_CHECK_RTOL):
+        cert = dataclasses.replace(cert, contradicted_by=level)
     return dataclasses.replace(design, info=dataclasses.replace(design.info, certificate=cert))
 
 
@@ -482,8 +487,8 @@ def _finish(P, pl: _Plant, spec: _Spec, cand, opts: SynthesisOptions,
     """
     n, nw, nu, nz, ny = pl.dims
     sol = cand.sol
-    if cand.central is not None:     # a controller given directly (two-Riccati central)
-        c = cand.central
+    if cand.riccati is not None:     # a controller given directly (Riccati)
+        c = cand.riccati
         Ak, Bk, Ck, Dk, cond_xy = c.Ak, c.Bk, c.Ck, c.Dk, c.cond_coupling
     else:
         Ak, Bk, Ck, Dk, cond_xy = _reconstruct(pl, sol)

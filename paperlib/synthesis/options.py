@@ -118,6 +118,11 @@ RICCATI_CONFIRM_STEP = 1e-6
 #: design below its certificate's dual value by more than this contradicts that dual
 #: (``Certificate.contradicted_by``).
 EXACT_CHECK_RTOL = 1e-6
+#: Relative step around the minimising scalar D_K of the exact H2 optimum at which its
+#: convexity bracket is taken (:mod:`paperlib.synthesis.h2exact`): far above Brent's 1e-10,
+#: so that the two side values are not round-off, and small enough that the bracket's width
+#: (the curvature times the step squared) is far below RICCATI_RTOL.
+H2_DK_STEP = 1e-6
 
 #: Re-solves of the optimisation stage in the coordinates that balance its own optimum
 #: (``SynthesisOptions.resolve_passes``): at most RESOLVE_MAX_PASSES by default, stopping
@@ -228,15 +233,17 @@ class SynthesisOptions:
         (maximum modulus on Re s >= 0) and its H2 norm too (the Gramian inequality gains
         -2 sigma P), so the bounds hold for it and are verified on it. 0 (the default):
         no floor, unless the fallback of :data:`DECAY_FLOOR_RTOL` applies.
-    hinf_central : bool
-        For H-inf alone with an exact optimum (:mod:`.riccati`) and the conditioning stage
-        on: return Glover and Doyle's central controller at ``(1 + relax)`` times the exact
-        optimum (SLICOT SB10FD, :func:`~paperlib.synthesis.riccati._central_controller`)
-        instead of the LMI conditioning stage's point of largest margin, which stays the
-        fallback if it fails verification (``info.conditioning`` says "central"). The
-        bound is the same; the controller is a smooth function of the data (on the beam,
-        under 1e-10 perturbations, its achieved level moves by 2e-10, the conditioning
-        stage's by 1.7e-5). Default True.
+    riccati_controller : bool
+        For a single-channel problem with an exact optimum and the conditioning stage on,
+        return the controller the Riccati solutions define instead of the LMI conditioning
+        stage's point of largest margin (which stays the fallback if it fails
+        verification): for H-inf alone (:mod:`.riccati`) Glover and Doyle's central
+        controller at ``(1 + relax)`` times the exact optimum (SLICOT SB10FD,
+        ``info.conditioning`` "central"), with the same bound as before; for H2 alone
+        (:mod:`.h2exact`) the optimal controller (SLICOT SB10HD, "H2 optimal"), with the
+        exact optimum as its bound (``relax_used`` 0: it is attained). Either is a smooth
+        function of the data: on the beam, under 1e-10 perturbations, the H-inf design's
+        achieved level moves by 3.7e-10, the conditioning stage's by 1.7e-5. Default True.
     resolve_passes : int or None
         Re-solves of the optimisation stage, each in the state coordinates that balance the
         previous optimum's X and Y (:func:`~paperlib.synthesis.scaling._balanced_at`): the
@@ -281,7 +288,7 @@ class SynthesisOptions:
     strictly_proper: bool = False
     decay_rate: float = 0.0
     resolve_passes: int | None = None
-    hinf_central: bool = True
+    riccati_controller: bool = True
 
     def __post_init__(self) -> None:
         _check_positive("solver_tol", self.solver_tol, upper=1.0)
@@ -303,8 +310,8 @@ class SynthesisOptions:
         _check_positive("decay_rate", self.decay_rate, allow_zero=True)
         if self.probe_lyapunov_scale is not None:
             _check_positive("probe_lyapunov_scale", self.probe_lyapunov_scale)
-        if not isinstance(self.hinf_central, (bool, np.bool_)):
-            raise ValueError(f"hinf_central = {self.hinf_central!r} is not allowed: "
+        if not isinstance(self.riccati_controller, (bool, np.bool_)):
+            raise ValueError(f"riccati_controller = {self.riccati_controller!r} is not allowed: "
                              "expected True or False")
         if not isinstance(self.strictly_proper, (bool, np.bool_)):
             raise ValueError(f"strictly_proper = {self.strictly_proper!r} is not allowed: "

@@ -167,16 +167,19 @@ class SynthesisInfo:
     conditioning : str or None
         Conditioning stage that produced the controller: "fixed X", "X and Y", "central"
         (H-inf alone with an exact optimum: the two-Riccati central controller at the relaxed
-        exact level, ``SynthesisOptions.hinf_central``), or None for the optimum itself.
+        exact level), "H2 optimal" (H2 alone with an exact optimum: the optimal controller,
+        at that optimum; both ``SynthesisOptions.riccati_controller``), or None for the
+        optimum itself.
     relax_used : float
         Relaxation of the objective that stage was allowed (0 for the optimum).
     rho : float or None
         Trace bound of that stage.
     conditioning_margin : float or None
         Its margin t (smallest eigenvalue bound of [[Y, I], [I, X]]).
-    cond_I_minus_XY : float
+    cond_I_minus_XY : float or None
         Condition number of I - XY at the reconstructed point (for "central": of
-        I - X Y / gamma^2 of the two Riccati solutions).
+        I - X Y / gamma^2 of the two Riccati solutions; None for "H2 optimal", whose formulas
+        invert no such matrix).
     fastest_controller_pole : float
         Largest |pole| of the controller [rad/s].
     verification : str
@@ -201,7 +204,7 @@ class SynthesisInfo:
     relax_used: float
     rho: float | None
     conditioning_margin: float | None
-    cond_I_minus_XY: float
+    cond_I_minus_XY: float | None
     fastest_controller_pole: float
     verification: str
     attempts: tuple[str, ...] = ()

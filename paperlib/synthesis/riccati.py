@@ -1,4 +1,5 @@
-"""Exact H-inf optimum of a regular problem by the two-Riccati gamma-iteration (a certificate).
+"""Exact H-inf optimum of a regular problem by the two-Riccati gamma-iteration (a certificate),
+and the central controller (the H2 counterpart is :mod:`.h2exact`).
 
 For a plant with D12 of full column rank, D21 of full row rank and D22 = 0, a stabilising LTI
 controller with ||T_zw||inf < gamma exists if and only if (Glover & Doyle 1988, in the general
@@ -279,23 +280,24 @@ def _bracket(nd: _Normalised, nu: int, ny: int, upper: float) -> tuple[float, fl
 
 
 @dataclass(frozen=True)
-class _Central:
-    """Glover and Doyle's central controller of the normalised plant at one level.
+class _RiccatiController:
+    """A controller computed from Riccati solutions (H-inf central, H2 optimal).
 
     ``Ak, Bk, Ck, Dk`` in the units of the engine's normalised plant (undone by
-    :func:`~paperlib.synthesis.reconstruct._unscale_controller`); ``cond_coupling`` is
-    cond(I - X Y / gamma^2) of the two Riccati solutions there (the matrix the central
-    formulas invert, the counterpart of the LMI reconstruction's I - XY).
+    :func:`~paperlib.synthesis.reconstruct._unscale_controller`); ``cond_coupling`` is, for
+    the H-inf central controller, cond(I - X Y / gamma^2) of the two Riccati solutions (the
+    matrix its formulas invert, the counterpart of the LMI reconstruction's I - XY), None
+    for the H2 optimal controller (its formulas invert nothing of the kind).
     """
 
     Ak: np.ndarray
     Bk: np.ndarray
     Ck: np.ndarray
     Dk: np.ndarray
-    cond_coupling: float
+    cond_coupling: float | None
 
 
-def _central_controller(pl: _Plant, spec: _Spec, level: float) -> _Central | None:
+def _central_controller(pl: _Plant, spec: _Spec, level: float) -> _RiccatiController | None:
     """The central H-inf controller at the objective ``level`` (gamma1^2, user units), or None.
 
     SLICOT's SB10FD (Glover and Doyle 1988 in the general form with D11 != 0; Zhou, Doyle and
@@ -335,7 +337,7 @@ def _central_controller(pl: _Plant, spec: _Spec, level: float) -> _Central | Non
         return None
     if not all(np.all(np.isfinite(M)) for M in (Ak, Bk, Ck, Dk)):
         return None
-    return _Central(Ak, Bk, Ck, Dk, float(np.linalg.cond(coupling)))
+    return _RiccatiController(Ak, Bk, Ck, Dk, float(np.linalg.cond(coupling)))
 
 
 def _exact_level(pl: _Plant, spec: _Spec, opts: SynthesisOptions, objective: float
