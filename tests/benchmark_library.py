@@ -35,6 +35,15 @@ and so did the beam's designs (H-inf bound 0.11541 against 0.11509, mixed (0.6, 
 index 0.026792 against 0.026457): where the LMI infimum is approached only by growing
 variables, the point where the solver stops depends on the normalisation, and no
 normalisation tried is best everywhere.
+
+2026-12-24 (another machine, 1.8x faster), c9c033b: 152 / 156 within 0.5 % and no serious
+failure at a settled reference. AC7 H-inf (+2.2 %) and ROC2 H-inf (+1.9 %) came down to
++1.2 % and +0.75 % by the optimisation stage's re-solves in the coordinates balancing its own
+optimum (``resolve_passes``: 157 designs re-solved, 13 gaining more than 1e-3). 8 of the 88 H2
+designs now carry the exact H2 optimum (:mod:`paperlib.synthesis.h2exact`; the solver's own
+optimum at most 0.017 % above it) and 12 of the 90 H-inf designs the two-Riccati bracket; 15
+certificates are contradicted by their own design's verified level (6 at settled
+references). Sum of design times 152 s (175 s with the re-solves alone, 133 s before them).
 """
 from __future__ import annotations
 
@@ -251,25 +260,27 @@ def _report_contradicted(results: list[dict], p) -> None:
 
 
 def _report_exact(results: list[dict], p) -> None:
-    """The designs certified by the exact (two-Riccati) bracket: how many, where the solver's
-    own optimum stopped against it, and every contradiction with a verified level."""
-    exact = [r for r in results if r["exact"] is not None]
-    hinf = [r for r in results if r["kind"] == "hinf" and r["status"].startswith("design")]
-    p("")
-    p(f"exact optimum (two-Riccati bracket): {len(exact)} of {len(hinf)} H-inf designs")
-    if not exact:
-        return
-    excess = sorted(r["solver_level"] / r["exact"][1] - 1 for r in exact)
-    p(f"  solver's optimum above the exact one (as a level gamma): median "
-      f"{_pct(excess[len(excess) // 2])}, largest {_pct(excess[-1])}")
-    bad = [r for r in exact if r["achieved"] is not None
-           and r["exact"][0] > r["achieved"] * (1 + 1e-6)]
-    over = [r for r in exact if r["exact"][0] > r["reference"] * (1 + 1e-6)]
-    p(f"  lower end above the design's re-verified level (impossible): {len(bad)}; "
-      f"above the library's reference: {len(over)}")
-    for r in bad + over:
-        p(f"    {r['plant']}: bracket {_g(r['exact'][0])} .. {_g(r['exact'][1])}, achieved "
-          f"{_g(r['achieved'])}, reference {_g(r['reference'])}")
+    """The designs certified by an exact optimum (two-Riccati bracket for H-inf, the H2
+    Riccati solution for H2), per kind: how many, where the solver's own optimum stopped
+    against it, and every contradiction with a verified level."""
+    for kind, method in (("hinf", "two-Riccati bracket"), ("h2", "H2 Riccati solution")):
+        done = [r for r in results if r["kind"] == kind and r["status"].startswith("design")]
+        exact = [r for r in done if r["exact"] is not None]
+        p("")
+        p(f"exact optimum ({method}): {len(exact)} of {len(done)} {kind} designs")
+        if not exact:
+            continue
+        excess = sorted(r["solver_level"] / r["exact"][1] - 1 for r in exact)
+        p(f"  solver's optimum above the exact one (as a level gamma): median "
+          f"{_pct(excess[len(excess) // 2])}, largest {_pct(excess[-1])}")
+        bad = [r for r in exact if r["achieved"] is not None
+               and r["exact"][0] > r["achieved"] * (1 + 1e-6)]
+        over = [r for r in exact if r["exact"][0] > r["reference"] * (1 + 1e-6)]
+        p(f"  lower end above the design's re-verified level (impossible): {len(bad)}; "
+          f"above the library's reference: {len(over)}")
+        for r in bad + over:
+            p(f"    {r['plant']}: bracket {_g(r['exact'][0])} .. {_g(r['exact'][1])}, achieved "
+              f"{_g(r['achieved'])}, reference {_g(r['reference'])}")
 
 
 def main(argv=None) -> int:
