@@ -288,9 +288,10 @@ def test_beam_central_hinf_controller_is_a_function_of_the_data(seed):
     data (seeds of the perturbation benchmark; 9 once gave a spurious Riccati bracket) its
     achieved level moves by 2e-10 (measured; the LMI conditioning stage's by 1.7e-5), its
     fastest pole stays at 1521 rad/s and cond(I - XY / gamma^2) at 1.5e3 (the LMI point's
-    cond(I - XY): 1e11). Asserted: achieved within 1e-8; every single closed-loop pole and
-    the mean of every cluster of near-repeated poles within 1e-5 (measured up to 1.8e-6 and
-    2.1e-7; W_s's pole at -0.01 is a triple pole of the loop and W_T's at -600 a double one,
+    cond(I - XY): 1e11). Asserted: achieved within 1e-8; every single closed-loop pole within
+    1e-4 (issue #10's floor) and the mean of every cluster of near-repeated poles within 1e-5
+    (measured up to 2.3e-6 and 2.7e-7, and 1.2e-5 and 1.5e-6 under the second numerical
+    environment, where SB10FD's round-off is larger; W_s's pole at -0.01 is a triple pole of the loop and W_T's at -600 a double one,
     which split by about a root of the perturbation whatever the controller:
     ``benchmark_perturbation.cluster_change``); and the bound as before."""
     from benchmark_perturbation import cluster_change, perturbed
@@ -306,7 +307,7 @@ def test_beam_central_hinf_controller_is_a_function_of_the_data(seed):
     assert d.gamma1 == pytest.approx(nominal.gamma1, rel=1e-8)
     single, cluster = cluster_change(np.linalg.eigvals(np.asarray(nominal.closed_loop.A)),
                                      np.linalg.eigvals(np.asarray(d.closed_loop.A)))
-    assert single <= 1e-5 and cluster <= 1e-5, (single, cluster)
+    assert single <= 1e-4 and cluster <= 1e-5, (single, cluster)
 
 
 def test_sgc_h2_exact_optimum_and_optimal_controller():
@@ -328,11 +329,14 @@ def test_sgc_h2_exact_optimum_and_optimal_controller():
 @pytest.mark.parametrize("seed", [2, 9])
 def test_beam_h2_optimal_controller_is_a_function_of_the_data(seed):
     """The beam's H2 problem (D_K free: W_s(inf) n reaches z_s directly) has its exact
-    optimum by a scalar search over D_K, bracketed by convexity (measured width 1.5e-8 in
-    gamma2^2; gamma2* = 0.1341053, the LMI solver's optimum 1.8e-5 above). Under 1e-10
-    perturbations the bound moved by 7.8e-9 and the poles by 3.3e-10 (single) and 8.2e-10
-    (cluster means); asserted: bound within 1e-7, poles within 1e-6, achieved within 1e-6
-    (the achieved H2 norm of this ill-conditioned realization is computed to about 1e-7)."""
+    optimum by a scalar search over D_K, bracketed by convexity (measured width 1.5e-8 to
+    7e-8 in gamma2^2; gamma2* = 0.1341053, the LMI solver's optimum 1.8e-5 above). Under
+    1e-10 perturbations the bound moved by 7.8e-9 and the poles by 3.3e-10 (single) and
+    8.2e-10 (cluster means); asserted: the bracket within 1e-5 (the widest step of
+    H2_DK_STEPS), bound within 1e-7, poles within 1e-6, achieved within 1e-6 (the achieved
+    H2 norm of this ill-conditioned realization is computed to about 1e-7). With the smallest
+    step alone, seed 9 under the second numerical environment found no bracket (evaluation
+    noise) and the design fell back to the LMI conditioning stage."""
     from benchmark_perturbation import cluster_change, perturbed
     gp = generalized_plant(Reading())
     kw = dict(h2_strictly_proper=True, decay_rate=gp.decay_rate,
@@ -342,7 +346,7 @@ def test_beam_h2_optimal_controller_is_a_function_of_the_data(seed):
     for x in (nominal, d):
         ex = x.info.certificate.exact
         assert x.info.conditioning == "H2 optimal"
-        assert ex.lower <= ex.upper <= ex.lower * (1 + 1e-7)
+        assert ex.lower <= ex.upper <= ex.lower * (1 + 1e-5)
         assert x.info.certificate.primal >= ex.lower
     assert d.gamma2_bound == pytest.approx(nominal.gamma2_bound, rel=1e-7)
     assert d.gamma2 == pytest.approx(nominal.gamma2, rel=1e-6)

@@ -14,9 +14,10 @@ unique controller.
   directly): D_K is free. In the Youla form of the observer-based parametrization the
   closed loop is affine in Q and D_K = Q(inf), so ``J`` is convex in D_K and the optimum
   is its minimum. For a scalar D_K (one input, one output) it is found by Brent's method and
-  bracketed rigorously by convexity: with ``J(D +- h) >= J(D)`` the minimum lies in
-  [D - h, D + h] and is at least ``J(D) - max(J(D +- h) - J(D))``. Larger D_K: no exact
-  answer is claimed.
+  bracketed by convexity: with ``J(D +- h) >= J(D)`` the minimum lies in [D - h, D + h]
+  and is at least ``J(D) - max(J(D +- h) - J(D))`` (rigorous up to the round-off of the
+  evaluations of J, about 1e-8 relative on the beam). Larger D_K: no exact answer is
+  claimed.
 
 The full-order LMIs of the engine (Lemma 1) have the same infimum, so this is a certificate
 of the H2 design independent of where the interior-point solver stopped, and the optimal
@@ -33,7 +34,7 @@ import scipy.optimize as sopt
 import slycot
 
 from .lmis import _plant_values
-from .options import H2_DK_STEP, RICCATI_RANK_RTOL, RICCATI_RTOL, SynthesisOptions
+from .options import H2_DK_STEPS, RICCATI_RANK_RTOL, RICCATI_RTOL, SynthesisOptions
 from .preprocess import _Plant, _Spec
 from .riccati import _RiccatiController
 
@@ -132,7 +133,16 @@ def _h2_exact(pl: _Plant, spec: _Spec, opts: SynthesisOptions, dk_start: np.ndar
 
 def _scalar_dk(p: _H2Parts, f: float, start: float) -> _H2Exact | None:
     """:func:`_h2_exact` for a free scalar D_K: Brent's method from ``start``, then the
-    convexity bracket of the module docstring at the step ``H2_DK_STEP`` (relative)."""
+    convexity bracket of the module docstring at the first step of ``H2_DK_STEPS`` (relative
+    to the minimiser) at which both neighbours lie above the minimum.
+
+    ``J`` is flat near its minimum and computed with round-off: on the beam it changes by
+    2e-9 (relative) over 2.5e-5 of D_K, about its evaluation noise (1e-8 relative), so Brent
+    stops anywhere in that band and the smallest step may see a neighbour below the point
+    (under the second numerical environment, for one perturbed beam). A larger step then
+    gives a wider but valid bracket; the value at the point, the design's bound, is within the
+    noise of the optimum either way.
+    """
     def J(x: float) -> float:
         got = _value(p, np.array([[x]]))
         return np.inf if got is None else got[0]
@@ -144,11 +154,12 @@ def _scalar_dk(p: _H2Parts, f: float, start: float) -> _H2Exact | None:
     best = _value(p, np.array([[x]]))
     if best is None:
         return None
-    h = H2_DK_STEP * max(abs(x), 1.0)
-    sides = (J(x - h), J(x + h))
-    if not all(np.isfinite(s) and s >= best[0] for s in sides):
-        return None
-    lower = best[0] - max(s - best[0] for s in sides) - RICCATI_RTOL * best[0]
-    return _H2Exact(lower / f, best[0] / f,
-                    "H2 Riccati solution, scalar D_K minimised (convex; bracket by convexity)",
-                    best[1])
+    for step in H2_DK_STEPS:
+        h = step * max(abs(x), 1.0)
+        sides = (J(x - h), J(x + h))
+        if all(np.isfinite(s) and s >= best[0] for s in sides):
+            lower = best[0] - max(s - best[0] for s in sides) - RICCATI_RTOL * best[0]
+            return _H2Exact(lower / f, best[0] / f,
+                            "H2 Riccati solution, scalar D_K minimised (convex; bracket by "
+                            "convexity)", best[1])
+    return None

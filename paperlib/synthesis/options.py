@@ -118,11 +118,12 @@ RICCATI_CONFIRM_STEP = 1e-6
 #: design below its certificate's dual value by more than this contradicts that dual
 #: (``Certificate.contradicted_by``).
 EXACT_CHECK_RTOL = 1e-6
-#: Relative step around the minimising scalar D_K of the exact H2 optimum at which its
-#: convexity bracket is taken (:mod:`paperlib.synthesis.h2exact`): far above Brent's 1e-10,
-#: so that the two side values are not round-off, and small enough that the bracket's width
-#: (the curvature times the step squared) is far below RICCATI_RTOL.
-H2_DK_STEP = 1e-6
+#: Relative steps around the minimising scalar D_K of the exact H2 optimum at which its
+#: convexity bracket is tried, smallest first (:mod:`paperlib.synthesis.h2exact`): the first
+#: at which both neighbours lie above the minimum is taken. The bracket's width grows with
+#: the step squared; measured on the beam, 1e-6 gives 1.5e-8 (relative, gamma2^2), and where
+#: the evaluation noise (1e-8) defeats it a larger step is taken.
+H2_DK_STEPS = (1e-6, 1e-5, 1e-4, 1e-3)
 
 #: Re-solves of the optimisation stage in the coordinates that balance its own optimum
 #: (``SynthesisOptions.resolve_passes``): at most RESOLVE_MAX_PASSES by default, stopping
