@@ -21,6 +21,7 @@ from ..errors import (InfeasibleError, NotStabilizableError, SolverError, Synthe
                       VerificationError)
 from ..norms import h2_norm, hinf_norm, verify
 from .conditioning import _candidates, _riccati_candidates
+from .h2exact import _H2Exact, _h2_exact
 from .lmis import _base_structure, _FixedXProblem, _nh_zero, _Problem, _Structure, _values
 from .options import (AXIS_RTOL, CAP_RTOL, DECAY_FLOOR_RTOL, EXACT_CHECK_RTOL, MIN_WEIGHT,
                       RESOLVE_MAX_PASSES, RESOLVE_MIN_GAIN, SynthesisOptions)
@@ -28,7 +29,6 @@ from .preprocess import (_as_statespace, _check_stabilizable, _Plant, _prepare, 
                          _Spec)
 from .reconstruct import _exact_d2_zero, _reconstruct, _unscale_controller
 from .records import Certificate, Design, ExactOptimum, SynthesisInfo
-from .h2exact import _H2Exact, _h2_exact
 from .riccati import _exact_level
 from .scaling import _balanced_at, _scaled_by_probe
 from .solver import Attempts, SolveResult, _defect_check, _solve_with_retries
@@ -193,16 +193,11 @@ class Synthesizer:
         best = _Optimum(pl, values, att, sol)
         best, changes = _resolved(prob, best, spec, opts, _passes(spec, opts, certificate),
                                   attempts)
-        if changes:
-            iters += sum(c.iterations for c in changes)
-            t_solve += sum(c.solve_time for c in changes)
-            if best.att is not att:   # a re-solve went lower (an exact optimum stays)
-                pl, values, att, sol = best.pl, best.values, best.att, best.sol
-                exact = certificate.exact
-                certificate = dataclasses.replace(
-                    _certificate(att.result, spec, att.tol, values["objective_unit"]),
-                    exact=exact)
-                optimum = optimum if exact is not None else att.result.primal
+        iters += sum(c.iterations for c in changes)
+        t_solve += sum(c.solve_time for c in changes)
+        if best.att is not att:   # a re-solve went lower
+            pl, values, att, sol = best.pl, best.values, best.att, best.sol
+            certificate, optimum = _recertified(best, spec, certificate, optimum)
         if spec.mu_max is not None:
             self._check_cap_respected(P, nmeas, ncon, spec, opts, sol, pl)
         error: SynthesisError | None = None
@@ -331,6 +326,16 @@ def _resolved(prob: _Problem, best: _Optimum, spec: _Spec, opts: SynthesisOption
         if change > -RESOLVE_MIN_GAIN:
             break
     return best, done
+
+
+def _recertified(best: _Optimum, spec: _Spec, certificate: Certificate, optimum: float
+                 ) -> tuple[Certificate, float]:
+    """The certificate and conditioning reference of a re-solve that went lower: its own
+    primal and dual, the exact optimum (if any) kept with its reference objective."""
+    res, unit = best.att.result, best.values["objective_unit"]
+    new = dataclasses.replace(_certificate(res, spec, best.att.tol, unit),
+                              exact=certificate.exact)
+    return new, (optimum if certificate.exact is not None else res.primal)
 
 
 def _prepared(P: ct.StateSpace, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions,

@@ -59,7 +59,9 @@ class ExactOptimum:
     ----------
     lower, upper : float
         Objective values (user units, as :attr:`Certificate.primal`): no controller reaches
-        ``lower``, and every level above ``upper`` is reachable. Relative width about 2e-10.
+        ``lower``, and every level above ``upper`` is reachable (for H2, ``upper`` itself is
+        attained). Relative width about 2e-10 for the H-inf bracket, 1e-8 to 1e-7 for the
+        H2 one with a free D_K (its convexity bracket, :mod:`paperlib.synthesis.h2exact`).
     method : str
         How the bracket was computed.
     """
@@ -117,7 +119,8 @@ class Certificate:
         The optimum bracketed by the two-Riccati gamma-iteration
         (:mod:`paperlib.synthesis.riccati`), for H-inf alone on a regular problem (D12 of full
         column rank, D21 of full row rank, the Riccati conditions holding at the solver's
-        level); None otherwise. Where it exists it is the certificate: a rigorous lower bound,
+        level), or by the H2 Riccati solution (:mod:`paperlib.synthesis.h2exact`), for H2
+        alone on a regular problem with D_K fixed to 0 or scalar; None otherwise. Where it exists it is the certificate: a rigorous lower bound,
         unlike ``dual``, and the conditioning stage's relaxation is measured from its upper
         end, so the returned bound is a property of the problem, not of where the solver
         stopped (on the beam the solver's primal lies 0.27 % above it).
