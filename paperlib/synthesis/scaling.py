@@ -139,7 +139,6 @@ def _scaled_by_probe(owner, pl: _Plant, spec: _Spec, base: dict, opts: Synthesis
     return _with_probe_scaling(pl, zs, T), iters, t_solve
 
 
-
 def _balanced_at(pl: _Plant, sol: dict[str, np.ndarray]) -> _Plant | None:
     """``pl`` in the state coordinates that balance the solution's own X and Y, for the
     optimisation stage's re-solve (:func:`~paperlib.synthesis.engine._resolved`); None if
