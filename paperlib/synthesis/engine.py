@@ -439,10 +439,12 @@ def _with_exact(certificate: Certificate, pl: _Plant, spec: _Spec, opts: Synthes
 def _bounded_level(design: Design, spec: _Spec, opts: SynthesisOptions) -> float:
     """The verified objective (gamma^2) of the loop a single-channel design's LMIs bound:
     with a decay-rate floor sigma, the verified loop shifted by +sigma (its norms are at
-    least the actual loop's, so the actual ones may lie below the problem's optimum)."""
+    least the actual loop's, so the actual ones may lie below the problem's optimum);
+    without one, the verified level itself."""
+    if opts.decay_rate <= 0:
+        return (design.gamma1 if spec.nz_inf else design.gamma2) ** 2
     cl = design.closed_loop
-    if opts.decay_rate > 0:
-        cl = ct.ss(np.asarray(cl.A) + opts.decay_rate * np.eye(cl.nstates), cl.B, cl.C, cl.D)
+    cl = ct.ss(np.asarray(cl.A) + opts.decay_rate * np.eye(cl.nstates), cl.B, cl.C, cl.D)
     with warnings.catch_warnings():   # verification has warned about this loop already
         warnings.simplefilter("ignore", RuntimeWarning)
         if spec.nz_inf:
