@@ -306,7 +306,7 @@ def _central_controller(pl: _Plant, spec: _Spec, level: float) -> _RiccatiContro
     controllers reaching the level it is one defined by the data alone, a smooth function of
     them where the Riccati conditions hold with margin. Measured on the beam at 1.001 times the exact
     optimum, 10 seeds of 1e-10 relative perturbations (``tests/benchmark_perturbation.py``):
-    the achieved level moves by 2e-10 instead of 1.7e-5 (the LMI conditioning stage's
+    the achieved level moves by 3.7e-10 instead of 1.7e-5 (the LMI conditioning stage's
     controller) and the fastest controller pole stays at 1521 rad/s (800-1200 before). None
     if SB10FD refuses the data or the Riccati solutions are not found at the level.
     """
