@@ -34,9 +34,9 @@ import scipy.optimize as sopt
 import slycot
 
 from .lmis import _plant_values
-from .options import H2_DK_STEPS, RICCATI_RANK_RTOL, RICCATI_RTOL, SynthesisOptions
+from .options import H2_DK_STEPS, RICCATI_RTOL, RICCATI_STABLE_RTOL, SynthesisOptions
 from .preprocess import _Plant, _Spec
-from .riccati import _RiccatiController
+from .riccati import _full_column_rank, _RiccatiController
 
 __all__: list[str] = []
 
@@ -71,10 +71,8 @@ def _parts(pl: _Plant, spec: _Spec) -> _H2Parts | None:
     cols = list(spec.columns("2", v["B1"].shape[1]))
     parts = _H2Parts(v["A"], v["B1"][:, cols], v["B2"], v["C1_2"], v["D12_2"], v["C2"],
                      v["D21"][:, cols])
-    for M in (parts.D12, parts.D21.T):
-        sv = np.linalg.svd(M, compute_uv=False) if M.size else np.zeros(0)
-        if M.shape[0] < M.shape[1] or sv.size == 0 or sv[-1] <= RICCATI_RANK_RTOL * sv[0]:
-            return None
+    if not (_full_column_rank(parts.D12) and _full_column_rank(parts.D21.T)):
+        return None
     return parts
 
 
@@ -95,7 +93,8 @@ def _value(p: _H2Parts, dk: np.ndarray) -> tuple[float, _RiccatiController] | No
     Acl = np.block([[A + p.B2 @ Dk @ p.C2, p.B2 @ Ck], [Bk @ p.C2, Ak]])
     Bcl = np.vstack([B1 + p.B2 @ Dk @ p.D21, Bk @ p.D21])
     Ccl = np.hstack([C1 + p.D12 @ Dk @ p.C2, p.D12 @ Ck])
-    if np.linalg.eigvals(Acl).real.max() >= 0:
+    poles = np.linalg.eigvals(Acl)     # the relative stability test of the Riccati solutions
+    if poles.real.max() >= -RICCATI_STABLE_RTOL * np.abs(poles).max():
         return None
     W = sla.solve_continuous_lyapunov(Acl, -Bcl @ Bcl.T)
     value = float(np.trace(Ccl @ W @ Ccl.T))

@@ -57,14 +57,21 @@ class _Normalised:
     D11: np.ndarray
 
 
-def _range_last(M: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """Orthogonal Q with Q^T M = [0; R] (R square, invertible), or None if M lacks column rank."""
+def _full_column_rank(M: np.ndarray) -> bool:
+    """M has full column rank, its smallest singular value above RICCATI_RANK_RTOL times its
+    largest (the regularity test of D12 and, transposed, D21)."""
     rows, k = M.shape
     if k == 0 or rows < k:              # no column rank to speak of
-        return None
+        return False
     sv = np.linalg.svd(M, compute_uv=False)
-    if sv[-1] <= RICCATI_RANK_RTOL * sv[0]:
+    return bool(sv[-1] > RICCATI_RANK_RTOL * sv[0])
+
+
+def _range_last(M: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Orthogonal Q with Q^T M = [0; R] (R square, invertible), or None if M lacks column rank."""
+    if not _full_column_rank(M):
         return None
+    k = M.shape[1]
     Q, _ = np.linalg.qr(M, mode="complete")
     Q = np.roll(Q, -k, axis=1)          # the range of M in the last k columns
     return Q, Q[:, -k:].T @ M
