@@ -151,24 +151,49 @@ def test_inconsistent_certificate_is_refused():
 
 
 def test_resolve_scope_and_monotonicity():
-    """By default only single-channel problems without an exact optimum are re-solved
-    (COMPleib's AC7 and ROC2 H-inf: tests/test_benchlib.py); SGC's regular H-inf and H2
-    problems (exact optima) and its mixed problem are not. Forced on the mixed problem,
-    every re-solve is recorded, the kept objective is the lowest seen, and the passes stop
-    after the first gain below RESOLVE_MIN_GAIN."""
+    """By default single-channel problems without an exact optimum (COMPleib's AC7 and ROC2
+    H-inf: tests/test_benchlib.py) and mixed problems with an explicit H2 Lyapunov LMI
+    (SGC's mixed problem at lyapunov_scale 0.5 here) are re-solved; SGC's regular H-inf and
+    H2 problems (exact optima) and its mixed problem at scale 1 are not. Every re-solve is
+    recorded, the kept objective is the lowest seen, the passes stop after the first gain
+    below RESOLVE_MIN_GAIN, and the certificate's dual is the lowest of all solves (never
+    above the first solve's)."""
     from paperlib.synthesis.options import RESOLVE_MIN_GAIN
     h2 = h2syn_lmi(SGC_H2, 1, 1)
     assert h2.info.certificate.exact is not None and h2.info.resolve_changes == ()
     hinf = hinfsyn_lmi(SGC_HINF, 1, 1)
     assert hinf.info.certificate.exact is not None and hinf.info.resolve_changes == ()
-    mixed = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3)
-    assert mixed.info.resolve_changes == ()
-    forced = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, resolve_passes=3)
-    changes = forced.info.resolve_changes
+    assert h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3).info.resolve_changes == ()
+    once = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, lyapunov_scale=0.5, resolve_passes=0)
+    assert once.info.resolve_changes == ()
+    mixed = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, lyapunov_scale=0.5)
+    changes = mixed.info.resolve_changes
     assert 1 <= len(changes) <= 3
     assert all(c <= -RESOLVE_MIN_GAIN for c in changes[:-1])
-    lowest = mixed.info.certificate.primal * (1 + min(min(changes), 0.0))
-    assert forced.info.certificate.primal == pytest.approx(lowest, rel=1e-12)
+    lowest = once.info.certificate.primal * (1 + min(min(changes), 0.0))
+    cert = mixed.info.certificate
+    assert cert.primal == pytest.approx(lowest, rel=1e-12)
+    assert cert.dual <= once.info.certificate.dual
+    assert cert.gap == pytest.approx((cert.primal - cert.dual) / cert.primal, rel=1e-12)
+
+
+def test_mixed_optimum_below_one_does_not_depend_on_the_path():
+    """The beam's mixed problem at lyapunov_scale 0.5 (weights (0.6, 0.4), the reading's
+    decay-rate floor), where the H2 Lyapunov LMI is not implied. Before the default probe at
+    max(alpha, 1) and the mixed re-solves, the design stopped 2.5e-3 above the objective
+    that another path reaches, with a dual claiming a gap of 5e-7. Against two other paths
+    (its own probe at 0.5 re-solved, and solver_tol 1e-10), the default objective is within
+    1e-5 of the lowest, and its dual lies below all three primals (measured: 0, -4.9e-7)."""
+    gp = generalized_plant(Reading())
+    kw = dict(weights=(0.6, 0.4), lyapunov_scale=0.5, decay_rate=gp.decay_rate,
+              h2_strictly_proper=gp.h2_strictly_proper)
+    args = (gp.P, gp.nmeas, gp.ncon, gp.nz2)
+    default = h2hinfsyn_lmi(*args, **kw).info.certificate
+    others = [h2hinfsyn_lmi(*args, probe_lyapunov_scale=0.5, **kw).info.certificate,
+              h2hinfsyn_lmi(*args, solver_tol=1e-10, **kw).info.certificate]
+    lowest = min(c.primal for c in [default, *others])
+    assert default.primal <= lowest * (1 + 1e-5)
+    assert default.dual <= lowest
 
 
 def test_dual_contradicted_by_the_verified_loop_is_flagged():

@@ -162,8 +162,8 @@ class Synthesizer:
         nh_zero, d2_zero = _nh_zero(pl, spec, opts)
         base = _base_structure(pl, spec, opts, nh_zero, d2_zero)
         pspec = spec
-        if opts.probe_lyapunov_scale is not None and spec.nz_inf and spec.nz2:
-            pspec = dataclasses.replace(spec, alpha=float(opts.probe_lyapunov_scale))
+        if spec.nz_inf and spec.nz2:
+            pspec = dataclasses.replace(spec, alpha=_probe_scale(spec, opts))
         if spec.mu_max is not None:
             # the probe of a capped problem runs without the cap: on SGC's mixed plant the
             # capped probe itself failed (Clarabel error) from the unscaled start
@@ -191,13 +191,14 @@ class Synthesizer:
                                                sol.get("Nh"))
         attempts: list[str] = []
         best = _Optimum(pl, values, att, sol)
-        best, changes = _resolved(prob, best, spec, opts, _passes(spec, opts, certificate),
+        best, changes = _resolved(prob, best, spec, opts, _passes(spec, base, opts, certificate),
                                   attempts)
         iters += sum(c.iterations for c in changes)
         t_solve += sum(c.solve_time for c in changes)
         if best.att is not att:   # a re-solve went lower
             pl, values, att, sol = best.pl, best.values, best.att, best.sol
             certificate, optimum = _recertified(best, spec, certificate, optimum)
+        certificate = _lowest_dual(certificate, [c.dual for c in changes])
         if spec.mu_max is not None:
             self._check_cap_respected(P, nmeas, ncon, spec, opts, sol, pl)
         error: SynthesisError | None = None
@@ -284,16 +285,27 @@ class _Resolve:
     change: float
     iterations: int
     solve_time: float
+    dual: float   # the re-solve's margin-free dual, user units
 
 
-def _passes(spec: _Spec, opts: SynthesisOptions, certificate: Certificate) -> int:
+def _probe_scale(spec: _Spec, opts: SynthesisOptions) -> float:
+    """Lyapunov scale of a mixed problem's scaling probe (``probe_lyapunov_scale``; None:
+    ``max(alpha, 1)``, where the H2 Lyapunov LMI is implied and Kh eliminated)."""
+    if opts.probe_lyapunov_scale is not None:
+        return float(opts.probe_lyapunov_scale)
+    return max(float(spec.alpha), 1.0)
+
+
+def _passes(spec: _Spec, base: dict[str, Any], opts: SynthesisOptions,
+            certificate: Certificate) -> int:
     """Re-solves of the optimisation stage (``SynthesisOptions.resolve_passes``; None: up
     to :data:`~paperlib.synthesis.options.RESOLVE_MAX_PASSES` for one channel without an
-    exact optimum)."""
+    exact optimum, and for a mixed problem whose H2 Lyapunov LMI is explicit)."""
     if opts.resolve_passes is not None:
         return int(opts.resolve_passes)
-    single = not (spec.nz_inf and spec.nz2)
-    return RESOLVE_MAX_PASSES if single and certificate.exact is None else 0
+    mixed = bool(spec.nz_inf and spec.nz2)
+    wanted = base["h2_lmi"] if mixed else certificate.exact is None
+    return RESOLVE_MAX_PASSES if wanted else 0
 
 
 def _resolved(prob: _Problem, best: _Optimum, spec: _Spec, opts: SynthesisOptions,
@@ -320,7 +332,8 @@ def _resolved(prob: _Problem, best: _Optimum, spec: _Spec, opts: SynthesisOption
             break
         new = _Optimum(work, values, att, prob.values())
         change = new.objective / best.objective - 1.0
-        done.append(_Resolve(change, att.iterations, att.solve_time))
+        dual = float(att.result.dual) * values["objective_unit"]
+        done.append(_Resolve(change, att.iterations, att.solve_time, dual))
         if change < 0:
             best = new
         if change > -RESOLVE_MIN_GAIN:
@@ -336,6 +349,22 @@ def _recertified(best: _Optimum, spec: _Spec, certificate: Certificate, optimum:
     new = dataclasses.replace(_certificate(res, spec, best.att.tol, unit),
                               exact=certificate.exact)
     return new, (optimum if certificate.exact is not None else res.primal)
+
+
+def _lowest_dual(certificate: Certificate, duals: list[float]) -> Certificate:
+    """The certificate with the lowest dual of all solves of the optimisation stage.
+
+    Every solve (first and re-solves) poses the same LMIs in other coordinates, so each dual
+    claims a lower bound on one optimum; a claim above another solve's feasible primal is
+    false (measured on the beam's mixed problem at lyapunov_scale 0.5 with its own probe:
+    the first solve's dual lay 2.5e-3 above the primal a re-solve reached). The lowest is
+    kept, and the gap is measured from it.
+    """
+    low = min([certificate.dual, *duals])
+    if low >= certificate.dual:
+        return certificate
+    scale = abs(certificate.primal) if certificate.primal != 0 else 1.0
+    return dataclasses.replace(certificate, dual=low, gap=(certificate.primal - low) / scale)
 
 
 def _prepared(P: ct.StateSpace, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions,

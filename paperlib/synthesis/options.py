@@ -218,9 +218,13 @@ class SynthesisOptions:
         Lyapunov scale instead of the design's own ``lyapunov_scale``. A sweep over the scale
         then pays one probe per process instead of one per point (probes are cached per
         plant and problem), deterministically. Measured on the beam, weights (0.6, 0.4),
-        12 scales in [0.1, 10], ``condition=False``: 12.3 s instead of 21.8 s; the optimum
-        changed by -0.1 % to +1.7 % (largest at alpha = 0.3; an own probe is not better
-        everywhere: at alpha = 0.1 it gave a 0.1 % higher optimum). None = own probe.
+        12 scales in [0.1, 10], ``condition=False``: 12.3 s instead of 21.8 s. None (the
+        default): ``max(lyapunov_scale, 1)``. Below 1 the problem's own probe costs three
+        times as much per iteration (Kh cannot be eliminated) and balanced worse: measured
+        on the beam, weights (0.6, 0.4), with the optimisation stage's re-solves, the
+        objective at lyapunov_scale 0.1, 0.2, ..., 0.9 came out 1.4e-5 to 5.2e-4 above the
+        one reached from the probe at 1 (2.5e-3 without the re-solves, whose dual claimed
+        a gap of 5e-7), at 1.5-2 times the wall time.
     verify_rtol : float
         Allowed relative excess of an achieved norm over its LMI bound (0.001 = 0.1 %).
     accept_inaccurate : bool
@@ -253,11 +257,16 @@ class SynthesisOptions:
         :data:`RESOLVE_MIN_GAIN`. Each pass's relative change of the objective is recorded
         (``info.resolve_changes``): it measures how far where the solver stopped depends on
         the coordinates. None (the default): up to :data:`RESOLVE_MAX_PASSES` for a
-        single-channel problem (H-inf alone or H2 alone) without an exact optimum, none
-        otherwise. Mixed problems are not re-solved by default: on the beam the first
-        re-solve changed their objective by 1.5e-5 (lyapunov_scale 0.7), 3e-5 (1.0) and
-        5e-4 (0.3), at the cost of one more solve at each of the sweeps' 121 points; the
-        exact optimum of a regular H-inf problem is already independent of the path.
+        single-channel problem (H-inf alone or H2 alone) without an exact optimum (an exact
+        optimum makes the bound independent of the path), and for a mixed problem whose H2
+        Lyapunov LMI is explicit (``lyapunov_scale`` < 1, or separate input columns per
+        channel); none otherwise. On the beam's mixed problem (weights (0.6, 0.4), the
+        probe at ``max(lyapunov_scale, 1)``) the first re-solve lowered the objective by
+        1.8e-3, 1.7e-4, 7.2e-5, 4.6e-5, 2.0e-5, 6e-6, 6e-6, 1.3e-5 and 1.8e-5 at
+        lyapunov_scale 0.1, 0.2, ..., 0.9, and by 2.9e-5 at 1, where it is not taken: at
+        each of the sweeps' 112 points with the LMI implied it would double the cost
+        (measured: the 100-point alpha search 34 s instead of 13 s, the Pareto sweep 12 s
+        instead of 6 s).
     strictly_proper : bool
         Restrict the controller to be strictly proper, D_K = 0 (eq. 24 without the direct
         term). In the change of variables D_K = Nh when D22 = 0 (:mod:`.reconstruct`), so

@@ -101,7 +101,11 @@ class Certificate:
         ~1e-12) and the correction (~1e-6) leaves the cone, as expected when the primal
         infimum is not attained (no interior dual point exists). So it is the solver's claim, not a
         rigorous certificate; ``gap`` says where the solver stopped, not how far the
-        optimum is.
+        optimum is. Where the optimisation stage was re-solved
+        (``SynthesisOptions.resolve_passes``) it is the lowest dual of all its solves (each
+        poses the same LMIs in other coordinates): on the beam's mixed problem at
+        lyapunov_scale 0.5, probed at its own scale, the first solve's dual lay 2.5e-3 above
+        the primal of a re-solve.
     gap : float
         ``(primal - dual) / |primal|``.
     primal_residual, dual_residual : float
