@@ -196,7 +196,8 @@ class Synthesizer:
         iters += sum(c.iterations for c in changes)
         t_solve += sum(c.solve_time for c in changes)
         if best.att is not att:   # a re-solve went lower
-            pl, values, att, sol = best.pl, best.values, best.att, best.sol
+            if not (spec.nz_inf and spec.nz2):   # see _recertified
+                pl, values, att, sol = best.pl, best.values, best.att, best.sol
             certificate, optimum = _recertified(best, spec, certificate, optimum)
         certificate = _lowest_dual(certificate, [c.dual for c in changes])
         if spec.mu_max is not None:
@@ -344,7 +345,17 @@ def _resolved(prob: _Problem, best: _Optimum, spec: _Spec, opts: SynthesisOption
 def _recertified(best: _Optimum, spec: _Spec, certificate: Certificate, optimum: float
                  ) -> tuple[Certificate, float]:
     """The certificate and conditioning reference of a re-solve that went lower: its own
-    primal and dual, the exact optimum (if any) kept with its reference objective."""
+    primal and dual, the exact optimum (if any) kept with its reference objective.
+
+    A single-channel problem is then conditioned and finished in the re-solve's
+    coordinates, a mixed problem in the probe's (the first solve's), relaxed from the
+    re-solve's lower optimum: the re-solve's coordinates balance an optimum whose X, Y are
+    nearly singular (cond(I - XY) ~ 1e9) and move with round-off, the probe's a loose point
+    of the central path. Measured on the beam's scaled design (lyapunov_scale 0.8, 1e-10
+    perturbations of the plant data, ``tests/benchmark_perturbation.py``): conditioned in
+    the re-solve's coordinates its bounds moved by 2.2e-5 and its slow poles by 0.14
+    (clusters 2.5e-3), in the probe's by 8.7e-6 and 0.05 (5.2e-6; 6 seeds).
+    """
     res, unit = best.att.result, best.values["objective_unit"]
     new = dataclasses.replace(_certificate(res, spec, best.att.tol, unit),
                               exact=certificate.exact)
