@@ -5,9 +5,10 @@ Run from the repository root::
     OPENBLAS_NUM_THREADS=1 .venv/bin/python tests/benchmark_path_dependence.py [--no-floor]
 
 For the beam's mixed problem (weights (0.6, 0.4), ``condition=False``) at Lyapunov scales
-0.3, 0.7 and 1, the engine is run twice: with the scaling probe at the design's own scale
-(``probe_lyapunov_scale=None``, the default) and at scale 1 (the alpha search's shared
-probe). The two runs solve the same LMI problem: the probe only picks a z factor and a state
+0.3, 0.7 and 1, the engine is run twice, each with one solve (``resolve_passes=0``): with
+the scaling probe at the design's own scale (``probe_lyapunov_scale=scale``, the default
+before e1b68df) and at scale 1 (the alpha search's shared probe, and now the default below
+1, where the optimisation stage is also re-solved: ``SynthesisOptions.resolve_passes``). The two runs solve the same LMI problem: the probe only picks a z factor and a state
 transformation, under which the margin-free LMIs of eq. 31-41 are exactly invariant. Each
 line prints the engine's primal bound, its margin-free dual ("certificate") and the gap.
 
@@ -202,16 +203,17 @@ def main(argv: list[str]) -> None:
           f"{'z scale':>8s} {'analysis of K':>13s} {'violation':>9s} {'status':>18s} "
           f"{'|rx|/obj':>8s} {'max|r|':>8s} {'max|x|':>8s} {'eig z':>9s} {'repaired':>9s}")
     for scale in SCALES:
-        for probe in (None, 1.0):
+        for probe in (scale, 1.0):
             d = h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, gp.nz2, weights=WEIGHTS,
                               lyapunov_scale=scale, probe_lyapunov_scale=probe,
-                              h2_strictly_proper=gp.h2_strictly_proper, condition=False,
-                              decay_rate=floor, synthesizer=Synthesizer(store=None))
+                              resolve_passes=0, h2_strictly_proper=gp.h2_strictly_proper,
+                              condition=False, decay_rate=floor,
+                              synthesizer=Synthesizer(store=None))
             c = d.info.certificate
             rel, r_max, x_max = capture.residual()   # the optimisation stage's solve
             eig_z, eig_repaired = capture.repair()
             value, worst, status = analysis(d.closed_loop, nz_inf, gp.nz2, scale, floor)
-            print(f"{scale:5g} {'own' if probe is None else 'at 1':>6s} {c.primal:13.8f} "
+            print(f"{scale:5g} {'own' if probe == scale else 'at 1':>6s} {c.primal:13.8f} "
                   f"{c.dual:13.8f} {c.gap:9.1e} {d.info.scaling.z_scale:8.4g} {value:13.8f} "
                   f"{worst:9.1e} {status:>18s} {rel:8.1e} {r_max:8.1e} {x_max:8.1e} "
                   f"{eig_z:9.1e} {eig_repaired:9.1e}")
@@ -219,6 +221,7 @@ def main(argv: list[str]) -> None:
     print(f"{'gap_tol':>8s} {'iterations':>10s} {'primal bound':>13s} {'dual':>13s}")
     for gap_tol in (2e-8, None):
         d = h2hinfsyn_lmi(gp.P, gp.nmeas, gp.ncon, gp.nz2, weights=WEIGHTS, lyapunov_scale=0.7,
+                          probe_lyapunov_scale=0.7, resolve_passes=0,
                           h2_strictly_proper=gp.h2_strictly_proper, condition=False,
                           gap_tol=gap_tol, decay_rate=floor, synthesizer=Synthesizer(store=None))
         c = d.info.certificate
