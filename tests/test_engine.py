@@ -175,6 +175,13 @@ def test_resolve_scope_and_monotonicity():
     assert cert.primal == pytest.approx(lowest, rel=1e-12)
     assert cert.dual <= once.info.certificate.dual
     assert cert.gap == pytest.approx((cert.primal - cert.dual) / cert.primal, rel=1e-12)
+    # without the conditioning stage the design is the re-solve's optimum itself: its bounds
+    # give the certificate's (lowest) primal
+    raw = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, lyapunov_scale=0.5, weights=(0.5, 0.5),
+                        condition=False)
+    assert raw.info.resolve_changes and min(raw.info.resolve_changes) < -1e-7   # measured -2e-7
+    index = 0.5 * raw.gamma1_bound ** 2 + 0.5 * raw.gamma2_bound ** 2
+    assert index == pytest.approx(raw.info.certificate.primal, rel=1e-9)
 
 
 def test_mixed_optimum_below_one_does_not_depend_on_the_path():

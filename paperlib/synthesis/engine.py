@@ -196,7 +196,7 @@ class Synthesizer:
         iters += sum(c.iterations for c in changes)
         t_solve += sum(c.solve_time for c in changes)
         if best.att is not att:   # a re-solve went lower
-            if not (spec.nz_inf and spec.nz2):   # see _recertified
+            if not (spec.nz_inf and spec.nz2 and opts.condition):   # see _recertified
                 pl, values, att, sol = best.pl, best.values, best.att, best.sol
             certificate, optimum = _recertified(best, spec, certificate, optimum)
         certificate = _lowest_dual(certificate, [c.dual for c in changes])
@@ -349,7 +349,8 @@ def _recertified(best: _Optimum, spec: _Spec, certificate: Certificate, optimum:
 
     A single-channel problem is then conditioned and finished in the re-solve's
     coordinates, a mixed problem in the probe's (the first solve's), relaxed from the
-    re-solve's lower optimum: the re-solve's coordinates balance an optimum whose X, Y are
+    re-solve's lower optimum (without the conditioning stage, ``condition=False``, the
+    re-solve's optimum itself is finished, in its own coordinates): the re-solve's coordinates balance an optimum whose X, Y are
     nearly singular (cond(I - XY) ~ 1e9) and move with round-off, the probe's a loose point
     of the central path. Measured on the beam's scaled design (lyapunov_scale 0.8, 1e-10
     perturbations of the plant data, ``tests/benchmark_perturbation.py``): conditioned in
