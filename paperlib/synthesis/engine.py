@@ -291,7 +291,8 @@ class _Resolve:
 
 def _probe_scale(spec: _Spec, opts: SynthesisOptions) -> float:
     """Lyapunov scale of a mixed problem's scaling probe (``probe_lyapunov_scale``; None:
-    ``max(alpha, 1)``, where the H2 Lyapunov LMI is implied and Kh eliminated)."""
+    ``max(alpha, 1)``, where with shared inputs the H2 Lyapunov LMI is implied and Kh
+    eliminated)."""
     if opts.probe_lyapunov_scale is not None:
         return float(opts.probe_lyapunov_scale)
     return max(float(spec.alpha), 1.0)
@@ -349,13 +350,14 @@ def _recertified(best: _Optimum, spec: _Spec, certificate: Certificate, optimum:
 
     A single-channel problem is then conditioned and finished in the re-solve's
     coordinates, a mixed problem in the probe's (the first solve's), relaxed from the
-    re-solve's lower optimum (without the conditioning stage, ``condition=False``, the
-    re-solve's optimum itself is finished, in its own coordinates): the re-solve's coordinates balance an optimum whose X, Y are
-    nearly singular (cond(I - XY) ~ 1e9) and move with round-off, the probe's a loose point
-    of the central path. Measured on the beam's scaled design (lyapunov_scale 0.8, 1e-10
-    perturbations of the plant data, ``tests/benchmark_perturbation.py``): conditioned in
-    the re-solve's coordinates its bounds moved by 2.2e-5 and its slow poles by 0.14
-    (clusters 2.5e-3), in the probe's by 8.7e-6 and 0.05 (5.2e-6; 6 seeds).
+    re-solve's lower optimum; without the conditioning stage (``condition=False``) the
+    re-solve's optimum itself is finished, in its own coordinates. The re-solve's
+    coordinates balance an optimum whose X, Y are nearly singular (cond(I - XY) ~ 1e9) and
+    move with round-off, the probe's a loose point of the central path. Measured on the
+    beam's scaled design (lyapunov_scale 0.8, 1e-10 perturbations of the plant data, 10
+    seeds, ``tests/benchmark_perturbation.py``): conditioned in the re-solve's coordinates
+    its bounds moved by 2.2e-5 and its slow poles by 0.14 (cluster means 2.5e-3), in the
+    probe's by 9.1e-6 and 0.050 (7.8e-6).
     """
     res, unit = best.att.result, best.values["objective_unit"]
     new = dataclasses.replace(_certificate(res, spec, best.att.tol, unit),

@@ -222,9 +222,9 @@ class SynthesisOptions:
         default): ``max(lyapunov_scale, 1)``. Below 1 the problem's own probe costs three
         times as much per iteration (Kh cannot be eliminated) and balanced worse: measured
         on the beam, weights (0.6, 0.4), with the optimisation stage's re-solves, the
-        objective at lyapunov_scale 0.1, 0.2, ..., 0.9 came out 1.4e-5 to 5.2e-4 above the
-        one reached from the probe at 1 (2.5e-3 without the re-solves, whose dual claimed
-        a gap of 5e-7), at 1.5-2 times the wall time.
+        objective at lyapunov_scale 0.1, 0.2, ..., 0.9 came out 8.7e-6 to 5.2e-4 above the
+        one reached from the probe at 1 (up to 2.5e-3 without the re-solves, with a dual
+        claiming a gap of 5e-7), at up to 1.8 times the wall time.
     verify_rtol : float
         Allowed relative excess of an achieved norm over its LMI bound (0.001 = 0.1 %).
     accept_inaccurate : bool
@@ -265,8 +265,8 @@ class SynthesisOptions:
         1.8e-3, 1.7e-4, 7.2e-5, 4.6e-5, 2.0e-5, 6e-6, 6e-6, 1.3e-5 and 1.8e-5 at
         lyapunov_scale 0.1, 0.2, ..., 0.9, and by 2.9e-5 at 1, where it is not taken: at
         each of the sweeps' 112 points with the LMI implied it would double the cost
-        (measured: the 100-point alpha search 34 s instead of 13 s, the Pareto sweep 12 s
-        instead of 6 s).
+        (measured on one machine: the 100-point alpha search 34 s instead of 19.5 s, the
+        Pareto sweep 12 s instead of 8.8 s).
     strictly_proper : bool
         Restrict the controller to be strictly proper, D_K = 0 (eq. 24 without the direct
         term). In the change of variables D_K = Nh when D22 = 0 (:mod:`.reconstruct`), so
