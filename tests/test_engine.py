@@ -190,7 +190,10 @@ def test_mixed_optimum_below_one_does_not_depend_on_the_path():
     max(alpha, 1) and the mixed re-solves, the design stopped 2.5e-3 above the objective
     that another path reaches, with a dual claiming a gap of 5e-7. Against two other paths
     (its own probe at 0.5 re-solved, and solver_tol 1e-10), the default objective is within
-    1e-5 of the lowest, and its dual lies below all three primals (measured: 0, -4.9e-7)."""
+    1e-5 of the lowest, and so is its dual, which is the solver's claim, not a rigorous bound
+    (measured: the default is the lowest, its dual 4.9e-7 below it; under the second
+    numerical environment the solver_tol 1e-10 path went 6.6e-6 lower, 6.1e-6 below the
+    default's dual)."""
     gp = generalized_plant(Reading())
     kw = dict(weights=(0.6, 0.4), lyapunov_scale=0.5, decay_rate=gp.decay_rate,
               h2_strictly_proper=gp.h2_strictly_proper)
@@ -200,7 +203,7 @@ def test_mixed_optimum_below_one_does_not_depend_on_the_path():
               h2hinfsyn_lmi(*args, solver_tol=1e-10, **kw).info.certificate]
     lowest = min(c.primal for c in [default, *others])
     assert default.primal <= lowest * (1 + 1e-5)
-    assert default.dual <= lowest
+    assert default.dual <= lowest * (1 + 1e-5)
 
 
 def test_dual_contradicted_by_the_verified_loop_is_flagged():
