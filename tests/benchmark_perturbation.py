@@ -23,15 +23,15 @@ later (the single-objective designs return the Riccati controllers: the central 
 at the relaxed exact level, the optimal H2 one at the exact H2 optimum of
 :mod:`paperlib.synthesis.h2exact`; mixed and scaled unchanged), and for the scaled design
 (lyapunov_scale 0.8 < 1) on cc11249: its optimisation stage re-solved in the coordinates
-balancing its own optimum, conditioned in the probe's (the mixed design at scale 1 is not
-re-solved and did not change):
+balancing its own optimum, conditioned in the probe's, and the same for the mixed design
+(scale 1) once conditioned designs were re-solved too (the row's last entries):
 
 =======  ================================================  ================================================  ================================================  =====================================================  =======================
 design   optimum                                           bounds                                            achieved                                          poles (nearest; last: single / cluster means)          step overshoot
 =======  ================================================  ================================================  ================================================  =====================================================  =======================
 hinf     4.3e-4 -> 3.7e-4 -> 3.7e-4 -> 2.6e-4 -> 2.6e-4    2.9e-4 -> 1.9e-4 -> 7.1e-8 -> 1.2e-8 -> 2.1e-10   3.8e-4 -> 2.2e-4 -> 3.7e-5 -> 1.7e-5 -> 3.7e-10   0.18 -> 0.37 -> 0.84 -> 0.46 -> 2.3e-6 / 2.7e-7
 h2       2.0e-4 -> 9.9e-6 -> 8.7e-6 -> 8.7e-6              1.2e-4 -> 5.0e-6 -> 4.4e-6 -> 7.8e-9              6.9e-5 -> 6.3e-6 -> 5.2e-6 -> 2.1e-7              0.091 -> 0.042 -> 0.021 -> 3.4e-10 / 9.9e-10
-mixed    9.1e-5 -> 3.9e-5 -> 2.0e-5                        7.0e-4 -> 2.2e-5 -> 1.4e-5                        1.0e-3 -> 2.9e-5 -> 2.6e-5                        0.068 -> 0.022 -> 0.015 (0.015 / 5.4e-4)
+mixed    9.1e-5 -> 3.9e-5 -> 2.0e-5 -> 6.8e-6              7.0e-4 -> 2.2e-5 -> 1.4e-5 -> 1.2e-5              1.0e-3 -> 2.9e-5 -> 2.6e-5 -> 2.7e-5              0.068 -> 0.022 -> 0.015 (0.015 / 5.4e-4) -> 0.014 / 3.9e-3
 scaled   7.7e-5 -> 3.0e-5 -> 1.6e-5 -> 9.6e-6              2.5e-3 -> 1.9e-5 -> 1.0e-5 -> 9.1e-6              5.0e-3 -> 7.2e-5 -> 3.7e-5 -> 9.2e-5              0.37 -> 0.11 -> 0.054 (0.054 / 1.1e-5) -> 0.050 / 7.8e-6  0.19 -> 9.9e-3 -> 7.3e-3 -> 7.5e-3
 =======  ================================================  ================================================  ================================================  =====================================================  =======================
 

@@ -152,9 +152,10 @@ def test_inconsistent_certificate_is_refused():
 
 def test_resolve_scope_and_monotonicity():
     """By default single-channel problems without an exact optimum (COMPleib's AC7 and ROC2
-    H-inf: tests/test_benchlib.py) and mixed problems with an explicit H2 Lyapunov LMI
-    (SGC's mixed problem at lyapunov_scale 0.5 here) are re-solved; SGC's regular H-inf and
-    H2 problems (exact optima) and its mixed problem at scale 1 are not. Every re-solve is
+    H-inf: tests/test_benchlib.py) and mixed problems that are conditioned or have an
+    explicit H2 Lyapunov LMI (SGC's mixed problem, and at lyapunov_scale 0.5 also without
+    the conditioning stage) are re-solved; SGC's regular H-inf and H2 problems (exact
+    optima) and its unconditioned mixed problem at scale 1 (a sweep point) are not. Every re-solve is
     recorded, the kept objective is the lowest seen, the passes stop after the first gain
     below RESOLVE_MIN_GAIN, and the certificate's dual is the lowest of all solves (never
     above the first solve's)."""
@@ -163,7 +164,8 @@ def test_resolve_scope_and_monotonicity():
     assert h2.info.certificate.exact is not None and h2.info.resolve_changes == ()
     hinf = hinfsyn_lmi(SGC_HINF, 1, 1)
     assert hinf.info.certificate.exact is not None and hinf.info.resolve_changes == ()
-    assert h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3).info.resolve_changes == ()
+    assert h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, condition=False).info.resolve_changes == ()
+    assert h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3).info.resolve_changes != ()
     once = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, lyapunov_scale=0.5, resolve_passes=0)
     assert once.info.resolve_changes == ()
     mixed = h2hinfsyn_lmi(SGC_MIXED, 1, 1, nz2=3, lyapunov_scale=0.5)

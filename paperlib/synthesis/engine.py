@@ -302,11 +302,12 @@ def _passes(spec: _Spec, base: dict[str, Any], opts: SynthesisOptions,
             certificate: Certificate) -> int:
     """Re-solves of the optimisation stage (``SynthesisOptions.resolve_passes``; None: up
     to :data:`~paperlib.synthesis.options.RESOLVE_MAX_PASSES` for one channel without an
-    exact optimum, and for a mixed problem whose H2 Lyapunov LMI is explicit)."""
+    exact optimum, and for a mixed problem that is conditioned or whose H2 Lyapunov LMI is
+    explicit)."""
     if opts.resolve_passes is not None:
         return int(opts.resolve_passes)
     mixed = bool(spec.nz_inf and spec.nz2)
-    wanted = base["h2_lmi"] if mixed else certificate.exact is None
+    wanted = (base["h2_lmi"] or opts.condition) if mixed else certificate.exact is None
     return RESOLVE_MAX_PASSES if wanted else 0
 
 

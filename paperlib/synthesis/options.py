@@ -258,15 +258,17 @@ class SynthesisOptions:
         (``info.resolve_changes``): it measures how far where the solver stopped depends on
         the coordinates. None (the default): up to :data:`RESOLVE_MAX_PASSES` for a
         single-channel problem (H-inf alone or H2 alone) without an exact optimum (an exact
-        optimum makes the bound independent of the path), and for a mixed problem whose H2
-        Lyapunov LMI is explicit (``lyapunov_scale`` < 1, or separate input columns per
-        channel); none otherwise. On the beam's mixed problem (weights (0.6, 0.4), the
-        probe at ``max(lyapunov_scale, 1)``) the first re-solve lowered the objective by
-        1.8e-3, 1.7e-4, 7.2e-5, 4.6e-5, 2.0e-5, 6e-6, 6e-6, 1.3e-5 and 1.8e-5 at
-        lyapunov_scale 0.1, 0.2, ..., 0.9, and by 2.9e-5 at 1, where it is not taken: at
-        each of the sweeps' 112 points with the LMI implied it would double the cost
-        (measured on one machine: the 100-point alpha search 34 s instead of 19.5 s, the
-        Pareto sweep 12 s instead of 8.8 s).
+        optimum makes the bound independent of the path), and for a mixed problem that is
+        conditioned (``condition``) or whose H2 Lyapunov LMI is explicit
+        (``lyapunov_scale`` < 1, or separate input columns per channel); none otherwise.
+        On the beam's mixed problem (weights (0.6, 0.4), the probe at
+        ``max(lyapunov_scale, 1)``) the first re-solve lowered the objective by 1.8e-3,
+        1.7e-4, 7.2e-5, 4.6e-5, 2.0e-5, 6e-6, 6e-6, 1.3e-5 and 1.8e-5 at lyapunov_scale
+        0.1, 0.2, ..., 0.9, and by 2.9e-5 at 1. The unconditioned points of the sweeps
+        with the LMI implied (112 of 121) are solved once: a re-solve would double their
+        cost (measured on one machine: the 100-point alpha search 34 s instead of 19.5 s,
+        the Pareto sweep 12 s instead of 8.8 s), and their bounds stay up to 3e-5 above
+        the optimum.
     strictly_proper : bool
         Restrict the controller to be strictly proper, D_K = 0 (eq. 24 without the direct
         term). In the change of variables D_K = Nh when D22 = 0 (:mod:`.reconstruct`), so
