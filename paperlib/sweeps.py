@@ -342,7 +342,8 @@ def alpha_sweep(P: Any, nmeas: int, ncon: int, nz2: int, alphas: Iterable[float]
     ``alphas`` are the scales (> 0). Returns the points in the order of ``alphas``;
     ``parameter`` is alpha. Every point takes its scaling probe at alpha = 1
     (``probe_lyapunov_scale``, see :class:`paperlib.synthesis.SynthesisOptions`; pass
-    ``probe_lyapunov_scale=None`` for a probe per point).
+    ``probe_lyapunov_scale=None`` for the engine's default, ``max(alpha, 1)``: a probe per
+    point above 1).
     """
     _reject(design_kwargs)
     design_kwargs = {**SHARED_PROBE, **design_kwargs}
