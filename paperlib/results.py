@@ -50,7 +50,10 @@ RESULTS_NAME = "results.json"
 #: 3.0e-5). The H-inf bound is measured from the exact optimum
 #: (:mod:`paperlib.synthesis.riccati`); before that it moved with the solver's stopping point
 #: (2.2e-4, two digits). Before the floor and the tight conditioning stage these were 5e-4 to
-#: 4.4e-3. scaled.alpha is a grid value (step 0.1).
+#: 4.4e-3. scaled.alpha is a grid value (step 0.1). Re-measured 2026-12-24 by
+#: ``tests/benchmark_spread.py`` after the mixed problems below lyapunov_scale 1 are probed at
+#: 1 and re-solved (7d6144b): hinf 7.5e-10, h2 2.2e-7, mixed 1.4e-5 / 5.1e-6 / 1.9e-5, scaled
+#: 3.9e-5 / 3.8e-5 / 1.2e-5; the scaled levels are raised to that.
 SPREAD: dict[str, float] = {
     "hinf_alone.gamma1": 3.7e-5,
     "h2_alone.gamma2": 6.3e-6,
@@ -58,8 +61,8 @@ SPREAD: dict[str, float] = {
     "mixed.gamma2": 3.0e-5,
     "mixed.index": 3.9e-5,
     "scaled.alpha": 0.05,
-    "scaled.gamma1": 2.3e-5,
-    "scaled.gamma2": 2.3e-5,
+    "scaled.gamma1": 3.9e-5,
+    "scaled.gamma2": 3.9e-5,
     "scaled.index": 3.0e-5,
     # not a recorded quantity: the largest pointwise relative change of notebook 03's loop
     # curves (|W_s S|, |W_u K S|, |W_T T| of both designs) between the two environments,
