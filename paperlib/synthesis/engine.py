@@ -162,7 +162,7 @@ class Synthesizer:
         nh_zero, d2_zero = _nh_zero(pl, spec, opts)
         base = _base_structure(pl, spec, opts, nh_zero, d2_zero)
         pspec = spec
-        if spec.nz_inf and spec.nz2:
+        if spec.mixed:
             pspec = dataclasses.replace(spec, alpha=_probe_scale(spec, opts))
         if spec.mu_max is not None:
             # the probe of a capped problem runs without the cap: on SGC's mixed plant the
@@ -196,7 +196,7 @@ class Synthesizer:
         iters += sum(c.iterations for c in changes)
         t_solve += sum(c.solve_time for c in changes)
         if best.att is not att:   # a re-solve went lower
-            if not (spec.nz_inf and spec.nz2 and opts.condition):   # see _recertified
+            if not (spec.mixed and opts.condition):   # see _recertified
                 pl, values, att, sol = best.pl, best.values, best.att, best.sol
             certificate, optimum = _recertified(best, spec, certificate, optimum)
         certificate = _lowest_dual(certificate, [c.dual for c in changes])
@@ -306,8 +306,7 @@ def _passes(spec: _Spec, base: dict[str, Any], opts: SynthesisOptions,
     explicit)."""
     if opts.resolve_passes is not None:
         return int(opts.resolve_passes)
-    mixed = bool(spec.nz_inf and spec.nz2)
-    wanted = (base["h2_lmi"] or opts.condition) if mixed else certificate.exact is None
+    wanted = (base["h2_lmi"] or opts.condition) if spec.mixed else certificate.exact is None
     return RESOLVE_MAX_PASSES if wanted else 0
 
 
@@ -509,7 +508,7 @@ def _checked_certificate(design: Design, spec: _Spec, opts: SynthesisOptions,
       ``certificate.contradicted_by`` is set to that level (see
       :class:`~paperlib.synthesis.records.Certificate`).
     """
-    if spec.nz_inf and spec.nz2:
+    if spec.mixed:
         return design
     level = float(_bounded_level(design, spec, opts))
     cert = design.info.certificate

@@ -470,7 +470,7 @@ def _base_structure(pl: _Plant, spec: _Spec, opts: SynthesisOptions, nh_zero: bo
     # [[He, Bb], [Bb', -alpha I]] < 0 is a principal block of the H-inf LMI when alpha >= 1
     # and the H2 channel's input columns are among the H-inf channel's
     nested = set(spec.columns("2", nw)) <= set(spec.columns("inf", nw))
-    h2_lmi = not (spec.nz_inf and spec.nz2 and spec.alpha >= 1.0 and nested)
+    h2_lmi = not (spec.mixed and spec.alpha >= 1.0 and nested)
     return dict(n=n, nw=nw, nu=nu, ny=ny, nz_inf=spec.nz_inf, nz2=spec.nz2, nh_zero=nh_zero,
                 d2_zero=d2_zero, mu_cap=spec.mu_max is not None,
                 radius=opts.variable_radius is not None, h2_lmi=h2_lmi,

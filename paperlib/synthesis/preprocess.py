@@ -44,6 +44,11 @@ class _Spec:
         return tuple(range(nw)) if cols is None else cols
 
     @property
+    def mixed(self) -> bool:
+        """Both channels (an H-inf and an H2 row block): the mixed problem of eq. 29-41."""
+        return bool(self.nz_inf and self.nz2)
+
+    @property
     def objective(self) -> str:
         """The objective in words (for :class:`~paperlib.synthesis.records.Certificate`)."""
         if self.mu_max is not None:
