@@ -24,14 +24,16 @@ at the relaxed exact level, the optimal H2 one at the exact H2 optimum of
 :mod:`paperlib.synthesis.h2exact`; mixed and scaled unchanged), and for the scaled design
 (lyapunov_scale 0.8 < 1) on cc11249: its optimisation stage re-solved in the coordinates
 balancing its own optimum, conditioned in the probe's, and the same for the mixed design
-(scale 1) once conditioned designs were re-solved too (the row's last entries):
+(scale 1) once conditioned designs were re-solved too (the row's last entries; cluster means
+by connected clusters, :func:`clusters`: with clusters taken around each pole, a split triple
+pole at -0.01 whose pair lies 2e-4 apart was cut in two and read 3.9e-3 there):
 
 =======  ================================================  ================================================  ================================================  =====================================================  =======================
 design   optimum                                           bounds                                            achieved                                          poles (nearest; last: single / cluster means)          step overshoot
 =======  ================================================  ================================================  ================================================  =====================================================  =======================
 hinf     4.3e-4 -> 3.7e-4 -> 3.7e-4 -> 2.6e-4 -> 2.6e-4    2.9e-4 -> 1.9e-4 -> 7.1e-8 -> 1.2e-8 -> 2.1e-10   3.8e-4 -> 2.2e-4 -> 3.7e-5 -> 1.7e-5 -> 3.7e-10   0.18 -> 0.37 -> 0.84 -> 0.46 -> 2.3e-6 / 2.7e-7
 h2       2.0e-4 -> 9.9e-6 -> 8.7e-6 -> 8.7e-6              1.2e-4 -> 5.0e-6 -> 4.4e-6 -> 7.8e-9              6.9e-5 -> 6.3e-6 -> 5.2e-6 -> 2.1e-7              0.091 -> 0.042 -> 0.021 -> 3.4e-10 / 9.9e-10
-mixed    9.1e-5 -> 3.9e-5 -> 2.0e-5 -> 6.8e-6              7.0e-4 -> 2.2e-5 -> 1.4e-5 -> 1.2e-5              1.0e-3 -> 2.9e-5 -> 2.6e-5 -> 2.7e-5              0.068 -> 0.022 -> 0.015 (0.015 / 5.4e-4) -> 0.014 / 3.9e-3
+mixed    9.1e-5 -> 3.9e-5 -> 2.0e-5 -> 6.8e-6              7.0e-4 -> 2.2e-5 -> 1.4e-5 -> 1.2e-5              1.0e-3 -> 2.9e-5 -> 2.6e-5 -> 2.7e-5              0.068 -> 0.022 -> 0.015 (0.015 / 5.4e-4) -> 0.014 / 5.8e-4
 scaled   7.7e-5 -> 3.0e-5 -> 1.6e-5 -> 9.6e-6              2.5e-3 -> 1.9e-5 -> 1.0e-5 -> 9.1e-6              5.0e-3 -> 7.2e-5 -> 3.7e-5 -> 9.2e-5              0.37 -> 0.11 -> 0.054 (0.054 / 1.1e-5) -> 0.050 / 7.8e-6  0.19 -> 9.9e-3 -> 7.3e-3 -> 7.5e-3
 =======  ================================================  ================================================  ================================================  =====================================================  =======================
 
@@ -121,6 +123,27 @@ def pole_change(p0: np.ndarray, p: np.ndarray) -> float:
 CLUSTER_RTOL = 1e-2
 
 
+def clusters(p0: np.ndarray, rtol: float = CLUSTER_RTOL) -> list[np.ndarray]:
+    """Index sets of p0 whose poles are chained within ``rtol`` of each other (connected
+    components: a split triple pole, a complex pair and a real pole 1e-4 apart around -0.01,
+    is one cluster even where the pair's members lie 2e-4 apart)."""
+    parent = list(range(p0.size))
+
+    def root(k: int) -> int:
+        while parent[k] != k:
+            k = parent[k]
+        return k
+
+    for a in range(p0.size):
+        for b in range(a + 1, p0.size):
+            if abs(p0[a] - p0[b]) <= rtol * max(abs(p0[a]), abs(p0[b])):
+                parent[root(b)] = root(a)
+    groups: dict[int, list[int]] = {}
+    for k in range(p0.size):
+        groups.setdefault(root(k), []).append(k)
+    return [np.array(g) for g in groups.values()]
+
+
 def cluster_change(p0: np.ndarray, p: np.ndarray, rtol: float = CLUSTER_RTOL
                    ) -> tuple[float, float]:
     """(largest relative change of a single pole, of a cluster's mean) from p0 to p.
@@ -128,19 +151,18 @@ def cluster_change(p0: np.ndarray, p: np.ndarray, rtol: float = CLUSTER_RTOL
     A k-fold pole splits by about the k-th root of a perturbation whatever the controller
     (the beam's loops have W_s's pole at -0.01 three times and W_T's at -600 twice: in the
     plant and in the controller's copy of it), so :func:`pole_change` measures the problem's
-    structure there, not the design. A cluster (poles of p0 within ``rtol`` of each other) is
-    compared by its mean, which moves in proportion to the perturbation, over the
-    same number of poles of p nearest to it.
+    structure there, not the design. A cluster (:func:`clusters`) is compared by its mean,
+    which moves in proportion to the perturbation, over the same number of poles of p
+    nearest to that mean.
     """
     if p0.size != p.size:
         return float("inf"), float("inf")
     single = cluster = 0.0
-    for z0 in p0:
-        members = np.abs(p0 - z0) <= rtol * abs(z0)
-        m = int(members.sum())
-        near = p[np.argsort(np.abs(p - z0))[:m]]
-        change = abs(near.mean() - p0[members].mean()) / max(abs(z0), 1e-300)
-        if m == 1:
+    for idx in clusters(p0, rtol):
+        mean0 = p0[idx].mean()
+        near = p[np.argsort(np.abs(p - mean0))[:idx.size]]
+        change = abs(near.mean() - mean0) / max(abs(mean0), 1e-300)
+        if idx.size == 1:
             single = max(single, change)
         else:
             cluster = max(cluster, change)
