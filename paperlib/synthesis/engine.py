@@ -356,8 +356,8 @@ def _recertified(best: _Optimum, spec: _Spec, certificate: Certificate, optimum:
     move with round-off, the probe's a loose point of the central path. Measured on the
     beam's scaled design (lyapunov_scale 0.8, 1e-10 perturbations of the plant data, 10
     seeds, ``tests/benchmark_perturbation.py``): conditioned in the re-solve's coordinates
-    its bounds moved by 2.2e-5 and its slow poles by 0.14 (cluster means 2.5e-3), in the
-    probe's by 9.1e-6 and 0.050 (7.8e-6).
+    its bounds moved by 2.2e-5 and its single closed-loop poles by up to 0.14, in the
+    probe's by 9.1e-6 and 0.050 (the largest: a controller pole at -1253 rad/s).
     """
     res, unit = best.att.result, best.values["objective_unit"]
     new = dataclasses.replace(_certificate(res, spec, best.att.tol, unit),
