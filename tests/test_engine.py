@@ -155,10 +155,10 @@ def test_resolve_scope_and_monotonicity():
     H-inf: tests/test_benchlib.py) and mixed problems that are conditioned or have an
     explicit H2 Lyapunov LMI (SGC's mixed problem, and at lyapunov_scale 0.5 also without
     the conditioning stage) are re-solved; SGC's regular H-inf and H2 problems (exact
-    optima) and its unconditioned mixed problem at scale 1 (a sweep point) are not. Every re-solve is
-    recorded, the kept objective is the lowest seen, the passes stop after the first gain
-    below RESOLVE_MIN_GAIN, and the certificate's dual is the lowest of all solves (never
-    above the first solve's)."""
+    optima) and its unconditioned mixed problem at scale 1 (a sweep point) are not. Every
+    re-solve is recorded, the kept objective is the lowest seen, the passes stop after the
+    first gain below RESOLVE_MIN_GAIN, and the certificate's dual is the lowest of all
+    solves (never above the first solve's)."""
     from paperlib.synthesis.options import RESOLVE_MIN_GAIN
     h2 = h2syn_lmi(SGC_H2, 1, 1)
     assert h2.info.certificate.exact is not None and h2.info.resolve_changes == ()

@@ -377,8 +377,12 @@ def _lowest_dual(certificate: Certificate, duals: list[float]) -> Certificate:
     low = min([certificate.dual, *duals])
     if low >= certificate.dual:
         return certificate
-    scale = abs(certificate.primal) if certificate.primal != 0 else 1.0
-    return dataclasses.replace(certificate, dual=low, gap=(certificate.primal - low) / scale)
+    return dataclasses.replace(certificate, dual=low, gap=_relative_gap(certificate.primal, low))
+
+
+def _relative_gap(primal: float, dual: float) -> float:
+    """``(primal - dual) / |primal|`` (``/ 1`` at a zero primal): the certificate's gap."""
+    return (primal - dual) / (abs(primal) if primal != 0 else 1.0)
 
 
 def _prepared(P: ct.StateSpace, nmeas: int, ncon: int, spec: _Spec, opts: SynthesisOptions,
@@ -445,9 +449,8 @@ def _certificate(res: SolveResult, spec: _Spec, tol: float, unit: float) -> Cert
     """The optimisation stage's primal and margin-free dual objective in user units (the
     solver's objective times ``unit``, see :func:`~paperlib.synthesis.lmis._values`)."""
     primal, dual = float(res.primal) * unit, float(res.dual) * unit
-    scale = abs(primal) if primal != 0 else 1.0
     return Certificate(objective=spec.objective, primal=primal, dual=dual,
-                       gap=(primal - dual) / scale, primal_residual=res.primal_residual,
+                       gap=_relative_gap(primal, dual), primal_residual=res.primal_residual,
                        dual_residual=res.dual_residual, dual_defect=float(res.dual_defect),
                        status=res.status, solver_tol=tol)
 
