@@ -31,10 +31,12 @@ No reading is evaluated twice in one calibration (the evaluations are kept by
 
 The alpha search of section 6 (eq. 40-41, ``P_2 = alpha P_inf``) gives the four ``scaled.*``
 quantities (:func:`alpha_search`, the sweep of :mod:`paperlib.sweeps` on a coarse grid of
-alpha). With ``fit_alpha=False`` (the committed, cheap run) the search minimises the worst
-deviation of the five fixed-weight quantities and the alpha search is run at the fitted
-reading only; with ``fit_alpha=True`` (notebook 07's wide run) every refinement candidate
-carries an alpha search and all nine quantities enter the objective.
+alpha). With ``fit_alpha=True`` (the default, notebook 07's runs) every refinement candidate
+carries an alpha search (committed run: :data:`ALPHA_FIT_GRID`, the paper's 0.7 and 1; wide
+run: :data:`WIDE_ALPHA_FIT_GRID`) and all nine quantities enter the search's objective; the
+coarse grid only picks the starting points, by the five fixed-weight quantities. The fit
+then gets the finer alpha search of :data:`ALPHA_GRID`. ``fit_alpha=False`` minimises the five
+fixed-weight quantities only.
 
 The alpha deviation is that of a flat optimum: the paper's 0.7 counts as met (deviation 0)
 when it lies in the band of grid alphas whose index bound is within :data:`FLAT_RTOL` of the
@@ -60,11 +62,12 @@ from typing import Any
 
 from . import reference
 from .plant import Reading, generalized_plant
-from .readings import MIXED_WEIGHTS, QUANTITIES, label, search
+from .readings import MIXED_WEIGHTS, QUANTITIES, label, map_jobs, search
 from .results import VERDICTS
 from .sweeps import SHARED_PROBE, alpha_sweep, best_point, successful
 
-__all__ = ["SCALES", "BOUNDS", "FIT_OPTIONS", "ALPHA_FIT_GRID", "ALPHA_GRID", "STRUCTURES",
+__all__ = ["SCALES", "BOUNDS", "FIT_OPTIONS", "ALPHA_FIT_GRID", "WIDE_ALPHA_FIT_GRID",
+           "ALPHA_GRID", "STRUCTURES", "fixed_part",
            "WIDE_STRUCTURES", "COARSE_GRID", "WIDE_COARSE_GRID", "PRINTED_SCALES",
            "AlphaResult", "Evaluation", "Step", "Refinement", "DeviationMap", "Calibration",
            "alpha_search", "with_alpha", "evaluate", "rank_scales", "refine", "map_values", "deviation_map", "calibrate",
@@ -85,8 +88,13 @@ STEP_M = 0.125
 #: Design options of every calibration design (the optimisation stage's bounds; the mixed
 #: design's probe at alpha = 1 as in the alpha search, see the module docstring).
 FIT_OPTIONS: dict[str, Any] = {"condition": False, **SHARED_PROBE}
-#: alpha grid of the alpha search inside the objective (``fit_alpha=True``); includes 1.
-ALPHA_FIT_GRID: tuple[float, ...] = (0.5, 0.7, 1.0, 1.5)
+#: alpha grid of the alpha search inside the objective (``fit_alpha=True``) of the committed
+#: run: the paper's alpha and 1 (the reduction's reference, the evaluation's own mixed design,
+#: so one more design per candidate). 0.7 counts as met when its index bound is within
+#: :data:`FLAT_RTOL` of alpha = 1's or below it; the fit's own search is on :data:`ALPHA_GRID`.
+ALPHA_FIT_GRID: tuple[float, ...] = (0.7, 1.0)
+#: alpha grid of the objective in the wide run (four designs per candidate).
+WIDE_ALPHA_FIT_GRID: tuple[float, ...] = (0.5, 0.7, 1.0, 1.5)
 #: alpha grid of the alpha search at the fitted reading (steps of 0.1 around the optimum
 #: the default reading's full search finds, notebook 05; includes 1 for the reduction).
 ALPHA_GRID: tuple[float, ...] = (0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.2)
@@ -376,13 +384,14 @@ class Calibration:
 
     @property
     def evaluations(self) -> list[Evaluation]:
-        """Every evaluation made (grids, refinements and the map's new points), each once."""
-        out = [e for es in self.grid.values() for e in es]
-        out += [e for r in self.refinements.values() for e in r.history]
-        seen = {(e.reading, e.alpha is not None) for e in out}
+        """Every reading evaluated (grids, refinements and the map's new points), each once:
+        the refinement's evaluation (with its alpha search, if any) where there are two."""
+        out: dict[Reading, Evaluation] = {e.reading: e for es in self.grid.values() for e in es}
+        out.update({e.reading: e for r in self.refinements.values() for e in r.history})
         if self.map is not None:
-            out += [e for e in self.map.evaluations if (e.reading, e.alpha is not None) not in seen]
-        return out
+            for e in self.map.evaluations:
+                out.setdefault(e.reading, e)
+        return list(out.values())
 
 
 # ----------------------------------------------------------------------------- pieces
@@ -475,13 +484,24 @@ def evaluate(readings: Sequence[Reading], processes: int = 2,
 
     The designs of all readings run on ``processes`` processes
     (:func:`paperlib.readings.search` with :data:`FIT_OPTIONS`, which applies each reading's
-    D_k and channel convention); the alpha searches follow (:func:`with_alpha`), each on
-    ``processes``.
+    D_k and channel convention). With ``alphas``, each reading's designs and its alpha search
+    (:func:`with_alpha`) run in one worker, the readings in parallel
+    (:func:`paperlib.readings.map_jobs`).
     """
+    if alphas is not None:
+        # one reading per worker, its fixed-weight designs then its alpha search: the alpha
+        # designs of a batch run in parallel too (an alpha search per reading on the pool left
+        # the batch's alpha < 1 designs one after another)
+        jobs = [(r, tuple(float(a) for a in alphas)) for r in readings]
+        return map_jobs(_evaluate_with_alpha, jobs, processes)
     rows = search(list(readings), processes=processes, options=FIT_OPTIONS)
-    out = [Evaluation(r, dict(row["bound"]), dict(row["achieved"]), dict(row["errors"]))
-           for r, row in zip(readings, rows)]
-    return out if alphas is None else [with_alpha(e, alphas, processes) for e in out]
+    return [Evaluation(r, dict(row["bound"]), dict(row["achieved"]), dict(row["errors"]))
+            for r, row in zip(readings, rows)]
+
+
+def _evaluate_with_alpha(job: tuple[Reading, tuple[float, ...]]) -> Evaluation:
+    reading, alphas = job
+    return with_alpha(evaluate([reading], processes=1)[0], alphas, processes=1)
 
 
 def rank_scales(influence: Mapping[str, float]) -> list[str]:
@@ -518,10 +538,27 @@ def _evaluate_known(readings: Sequence[Reading], known: dict, processes: int,
     Returns (all, new): the evaluations of ``readings`` and those made by this call.
     """
     key = None if alphas is None else tuple(alphas)
+    if key is None:   # an evaluation with an alpha search holds the fixed-weight one
+        for (r, k), e in list(known.items()):
+            if k is not None and (r, None) not in known:
+                known[(r, None)] = fixed_part(e)
     todo = list(dict.fromkeys(r for r in readings if (r, key) not in known))
     new = evaluate(todo, processes=processes, alphas=alphas) if todo else []
     known.update({(e.reading, key): e for e in new})
     return [known[(r, key)] for r in readings], new
+
+
+def fixed_part(e: Evaluation) -> Evaluation:
+    """``e`` without its alpha search: the five fixed-weight quantities only.
+
+    Examples
+    --------
+    >>> e = Evaluation(Reading(), {"mixed.index": 0.03, "scaled.index": 0.02}, {})
+    >>> sorted(fixed_part(e).bound)
+    ['mixed.index']
+    """
+    keep = lambda d: {k: v for k, v in d.items() if k not in SCALED}  # noqa: E731
+    return Evaluation(e.reading, keep(e.bound), keep(e.achieved), dict(e.errors), None)
 
 
 def refine(start: Evaluation, scales: Sequence[str] = SCALES, rounds: int = 1,
@@ -635,7 +672,8 @@ def deviation_map(structure: str, centre: Reading, scales: Sequence[str], known:
 def calibrate(structures: Mapping[str, Reading] | None = None,
               grid: Mapping[str, Sequence[float]] | None = None,
               refine_all: bool = True, rounds: int = 1, processes: int = 2,
-              fit_alpha: bool = False, alphas: Sequence[float] = ALPHA_GRID,
+              fit_alpha: bool = True, fit_alphas: Sequence[float] = ALPHA_FIT_GRID,
+              alphas: Sequence[float] = ALPHA_GRID,
               draw_map: bool = True) -> Calibration:
     """Fit the scales for every structure and return the best fit with its alpha search.
 
@@ -655,7 +693,11 @@ def calibrate(structures: Mapping[str, Reading] | None = None,
     processes : int
         Processes of every batch (>= 1).
     fit_alpha : bool
-        Put the alpha search (:data:`ALPHA_FIT_GRID`) into the refinement's objective.
+        Put the alpha search on ``fit_alphas`` into the refinement's objective (all nine
+        quantities; False: the five fixed-weight ones, the alpha search at the fit only).
+    fit_alphas : sequence of float
+        alpha grid of the objective's alpha search (default :data:`ALPHA_FIT_GRID`; the wide
+        run: :data:`WIDE_ALPHA_FIT_GRID`); it must include 1 (the index reduction).
     alphas : sequence of float
         Grid of the final alpha search at the fitted reading.
     draw_map : bool
@@ -689,6 +731,8 @@ def calibrate(structures: Mapping[str, Reading] | None = None,
         raise ValueError(f"processes = {processes!r} is out of range: allowed an integer >= 1")
     if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 1:
         raise ValueError(f"rounds = {rounds!r} is out of range: allowed an integer >= 1")
+    _check_alpha_grid("fit_alphas", fit_alphas)
+    _check_alpha_grid("alphas", alphas)
     keys = list(grid)
     points = {name: [with_scales(base, dict(zip(keys, combo)))
                      for combo in itertools.product(*(grid[k] for k in keys))]
@@ -702,27 +746,34 @@ def calibrate(structures: Mapping[str, Reading] | None = None,
     best = {name: min(es, key=lambda e: e.worst) for name, es in grid_evals.items()}
     order = sorted(best, key=lambda n: best[n].worst)
     todo = order if refine_all else order[:1]
-    fit_grid = ALPHA_FIT_GRID if fit_alpha else None
+    fit_grid = tuple(float(a) for a in fit_alphas) if fit_alpha else None
     refinements: dict[str, Refinement] = {}
     for name in todo:
         start = best[name]
-        if fit_grid is not None:
-            start = _evaluate_known([start.reading], known, processes, fit_grid)[0][0]
+        if fit_grid is not None:   # the start's fixed-weight designs are made: add its alpha search
+            start = known.setdefault((start.reading, tuple(fit_grid)),
+                                     with_alpha(start, fit_grid, processes))
         res = refine(start, SCALES, rounds, processes, fit_grid, known)
         # the start's alpha search is part of the refinement's cost (the wide run)
         hist = ([start] if fit_grid is not None else []) + res.history
         refinements[name] = Refinement(res.best, hist, res.steps)
         best[name] = res.best
     winner = min(todo, key=lambda n: best[n].worst)
-    fixed = known[(best[winner].reading, None)] if (best[winner].reading, None) in known \
-        else _evaluate_known([best[winner].reading], known, processes, None)[0][0]
-    fit = with_alpha(fixed, alphas, processes)
+    fit = with_alpha(fixed_part(best[winner]), alphas, processes)
     ranking = rank_scales(refinements[winner].influence)
     dmap = (deviation_map(winner, fit.reading, ranking[:2], known, processes)
             if draw_map and len(ranking) >= 2 else None)
     return Calibration(structures=structures, grid=grid_evals, best=best,
                        refinements=refinements, best_structure=winner, fit=fit, map=dmap,
                        wall_time=time.perf_counter() - t0)
+
+
+def _check_alpha_grid(name: str, alphas: Sequence[float]) -> None:
+    """An alpha grid: finite values > 0, among them 1 (the index reduction's reference)."""
+    vals = list(alphas)
+    if not vals or 1.0 not in vals or any(not (math.isfinite(a) and a > 0) for a in vals):
+        raise ValueError(f"{name} = {tuple(vals)!r} is out of range: allowed finite alphas > 0 "
+                         "including 1.0")
 
 
 def describe_scales(reading: Reading) -> str:

@@ -21,7 +21,7 @@ import dataclasses
 import itertools
 import math
 import multiprocessing
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 from . import reference
@@ -30,7 +30,7 @@ from .plant import Reading, generalized_plant
 
 __all__ = ["DESIGNS", "QUANTITIES", "MIXED_WEIGHTS", "DEFAULT_GRID", "WIDE_GRID",
            "ONE_AT_A_TIME", "ONE_AT_A_TIME_WIDE", "score", "evaluate_reading", "reading_grid", "one_at_a_time",
-           "search", "label"]
+           "search", "map_jobs", "label"]
 
 #: Designs of :func:`evaluate_reading` and the quantities each yields.
 DESIGNS: dict[str, tuple[str, ...]] = {
@@ -242,14 +242,33 @@ def search(readings: Sequence[Reading], processes: int = 2, options: Any = None,
            which: Sequence[str] = ("hinf_alone", "h2_alone", "mixed")) -> list[dict[str, Any]]:
     """:func:`evaluate_reading` for each reading; rows in the order of ``readings``.
 
-    ``processes > 1`` uses a ``fork`` multiprocessing pool (``Pool.map`` keeps the order);
+    ``processes > 1`` uses a ``fork`` multiprocessing pool (:func:`map_jobs`);
     ``processes == 1`` runs in this process.
     """
-    if not isinstance(processes, int) or processes < 1:
-        raise ValueError(f"processes = {processes!r}: expected an integer >= 1")
     jobs = [(r, options, tuple(which)) for r in readings]
+    return map_jobs(_evaluate_job, jobs, processes)
+
+
+def map_jobs(function: Callable[[Any], Any], jobs: Sequence[Any], processes: int) -> list[Any]:
+    """``[function(j) for j in jobs]``, on a ``fork`` pool of ``processes`` if > 1.
+
+    The one pool of the reading searches and the calibration: ``Pool.map`` keeps the order,
+    chunks of one job balance designs of unequal cost; one job or one process runs here.
+
+    Raises
+    ------
+    ValueError
+        If ``processes`` is not an integer >= 1.
+
+    Examples
+    --------
+    >>> map_jobs(abs, [-1, 2], processes=1)
+    [1, 2]
+    """
+    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
+        raise ValueError(f"processes = {processes!r}: expected an integer >= 1")
     if processes == 1 or len(jobs) <= 1:
-        return [_evaluate_job(j) for j in jobs]
+        return [function(j) for j in jobs]
     ctx = multiprocessing.get_context("fork")
-    with ctx.Pool(processes) as pool:
-        return pool.map(_evaluate_job, jobs, chunksize=1)
+    with ctx.Pool(min(processes, len(jobs))) as pool:
+        return pool.map(function, jobs, chunksize=1)

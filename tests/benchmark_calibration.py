@@ -1,46 +1,49 @@
 """Wall time of notebook 07's calibration (paperlib.calibration.calibrate), not a test.
 
-Run: ``OPENBLAS_NUM_THREADS=1 .venv/bin/python tests/benchmark_calibration.py [wide]``.
+Run: ``OPENBLAS_NUM_THREADS=1 .venv/bin/python tests/benchmark_calibration.py [mode]``.
 Without an argument: the committed settings of notebook 07 (2 structures, the 3 x 2 grid,
-one refinement round of the best structure, the map over its two most influential scales, the
-fit's alpha search); ``refine_all``: the same with every structure refined; ``full``: every
-structure refined with the alpha search's quantities in the objective (``fit_alpha=True``,
-the objective of the calibration issue, on the committed grid); ``wide``: the settings of
-``calibration_wide=True``.
+one refinement round of the best structure with all nine quantities in the objective, an
+alpha search on :data:`~paperlib.calibration.ALPHA_FIT_GRID` per candidate, the map over its
+two most influential scales, the fit's alpha search); ``five``: the same with the five
+fixed-weight quantities only in the objective (``fit_alpha=False``, the committed run until
+2026-12-25); ``refine_all``: the committed settings with every structure refined; ``full``:
+every structure refined with the wide run's alpha grid in the objective; ``wide``: the
+settings of ``calibration_wide=True``.
 
-Measured 2026-12-18 (2 cores, quiet): committed 45.7 s, fit 'D_k free' W_u 0.01, sigma_n 1,
-W_s gain 0.09, m 0.25, worst 0.175 (all 9 quantities); ``refine_all`` 58.4 s, which picks
-'D_k = 0 with an H2 channel' (worst 0.152 on the 6 quantities it minimises, 0.189 on all 9);
-``full`` 105.3 s, the committed fit again (worst 0.175), 'D_k = 0 with an H2 channel' at 0.429
-(its best alpha is 1, not 0.7). So the committed shortcut returns the fit of the full
-objective on this grid, and refining without the alpha quantities would not.
+MEASURED
 
 Prints the machine's load average before and after (the machine is shared: the time is only
 meaningful together with it), the wall time, the number of evaluations and the fit.
 """
 import os
 import sys
+import tempfile
 import time
 import warnings
 
 warnings.simplefilter("ignore")
 
 from paperlib import calibration as cb  # noqa: E402
+from paperlib.paths import STORE_ENV  # noqa: E402
 
-wide = sys.argv[1:] == ["wide"]
-full = sys.argv[1:] == ["full"]   # every structure refined, alpha quantities in the objective
-refine_all = sys.argv[1:] == ["refine_all"] or full   # the committed grid, every structure refined
-settings = (dict(structures=cb.WIDE_STRUCTURES, grid=cb.WIDE_COARSE_GRID, refine_all=True,
-                 rounds=2, fit_alpha=True) if wide else
-            dict(structures=cb.STRUCTURES, grid=cb.COARSE_GRID, refine_all=refine_all, rounds=1,
-                 fit_alpha=full))
+# a fresh design store, as `make reproduce` gives notebook 07 (a reading's mixed design is its
+# alpha search's point at alpha = 1: one design, made once)
+os.environ.setdefault(STORE_ENV, tempfile.mkdtemp(prefix="benchmark-calibration-"))
+
+mode = sys.argv[1] if len(sys.argv) > 1 else "committed"
+committed = dict(structures=cb.STRUCTURES, grid=cb.COARSE_GRID, refine_all=False, rounds=1)
+settings = {"committed": committed,
+            "five": dict(committed, fit_alpha=False),
+            "refine_all": dict(committed, refine_all=True),
+            "full": dict(committed, refine_all=True, fit_alphas=cb.WIDE_ALPHA_FIT_GRID),
+            "wide": dict(structures=cb.WIDE_STRUCTURES, grid=cb.WIDE_COARSE_GRID, refine_all=True,
+                         rounds=2, fit_alphas=cb.WIDE_ALPHA_FIT_GRID)}[mode]
 print("load average before:", os.getloadavg())
 t0 = time.perf_counter()
 cal = cb.calibrate(processes=2, **settings)
 wall = time.perf_counter() - t0
 print("load average after:", os.getloadavg())
-label = "wide" if wide else "full" if full else "refine_all" if refine_all else "committed"
-print(f"{label} calibration: {wall:.1f} s wall, "
+print(f"{mode} calibration: {wall:.1f} s wall, "
       f"{len(cal.evaluations)} reading evaluations + {len(cal.fit.alpha.alphas)} alpha designs")
 for name, e in sorted(cal.best.items(), key=lambda kv: kv[1].worst):
     print(f"  {name}: worst {e.worst:.3f} at {cb.describe_scales(e.reading)}; "

@@ -157,9 +157,47 @@ def test_calibrate_grid_and_winner(monkeypatch):
     assert (cal.fit.reading.W_u_gain, cal.fit.reading.sigma_n) == (0.02, 0.5)
 
 
+def _with_fake_alpha(e: cb.Evaluation, alphas, processes=2) -> cb.Evaluation:
+    """The alpha search's quantities off the paper by 3 |ln(W_u / 0.01)| (0 at W_u = 0.01),
+    0.7 in the flat band: a term the five fixed-weight quantities do not see."""
+    g = 3 * abs(math.log(e.reading.W_u_gain / 0.01))
+    scaled = {n: reference.get(n).value * (1 + g) for n in cb.SCALED if n != "scaled.alpha"}
+    bound = {**e.bound, **scaled, "scaled.alpha": 0.7}
+    return cb.Evaluation(e.reading, bound, dict(bound), {}, _alpha((0.7, 1.0)))
+
+
+@pytest.mark.parametrize("fit_alpha", [True, False])
+def test_the_search_minimises_all_nine_quantities(monkeypatch, fit_alpha):
+    """From W_u = 0.01, sigma_n = 0.5 the five fixed-weight quantities improve with W_u up
+    (their minimum is at 0.02) while the alpha search's worsen faster: the nine-quantity
+    objective stays at W_u = 0.01, the five-quantity one moves. The start's fixed-weight
+    designs are not made again for its alpha search; the fit is the searched reading."""
+    made = []
+
+    def fake(readings, processes=2, alphas=None):
+        made.extend(readings)
+        out = [_fake_evaluation(r) for r in readings]
+        return out if alphas is None else [_with_fake_alpha(e, alphas) for e in out]
+
+    monkeypatch.setattr(cb, "evaluate", fake)
+    monkeypatch.setattr(cb, "with_alpha", _with_fake_alpha)
+    cal = cb.calibrate(structures={"D_k free": Reading()}, fit_alpha=fit_alpha,
+                       grid={"W_u_gain": (0.01,), "sigma_n": (0.5,)}, rounds=1, draw_map=False)
+    w_u = cal.fit.reading.W_u_gain
+    assert (w_u == 0.01) if fit_alpha else (w_u > 0.01)
+    if fit_alpha:
+        assert all(e.alpha is not None for e in cal.history["D_k free"])
+        assert cal.best["D_k free"].worst == pytest.approx(math.log(2), rel=1e-9)   # sigma_n fixed
+    assert len(made) == len(set(made))
+    assert cal.fit.reading == cal.best[cal.best_structure].reading
+    assert set(cal.fit.bound) == set(cb.QUANTITIES + cb.SCALED)
+
+
 @pytest.mark.parametrize("kw, name", [(dict(grid={"W_T_gain": (1.0,)}), "grid"),
                                       (dict(processes=0), "processes"),
-                                      (dict(rounds=0), "rounds")])
+                                      (dict(rounds=0), "rounds"),
+                                      (dict(fit_alphas=(0.5, 0.7)), "fit_alphas"),
+                                      (dict(alphas=(0.7, -1.0, 1.0)), "alphas")])
 def test_calibrate_rejects_bad_arguments(kw, name):
     with pytest.raises(ValueError, match=name):
         cb.calibrate(**kw)
