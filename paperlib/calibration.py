@@ -70,6 +70,7 @@ __all__ = ["SCALES", "BOUNDS", "FIT_OPTIONS", "ALPHA_FIT_GRID", "WIDE_ALPHA_FIT_
            "ALPHA_GRID", "STRUCTURES", "fixed_part",
            "WIDE_STRUCTURES", "COARSE_GRID", "WIDE_COARSE_GRID", "PRINTED_SCALES",
            "AlphaResult", "Evaluation", "Step", "Refinement", "DeviationMap", "Calibration",
+           "add_alpha",
            "alpha_search", "with_alpha", "evaluate", "rank_scales", "refine", "map_values", "deviation_map", "calibrate",
            "with_scales", "design_setup", "describe_scales", "paper_values", "number_verdict",
            "paper_reduction_range", "reduction_verdict"]
@@ -271,11 +272,14 @@ class Step:
 
     @property
     def change(self) -> float:
-        """Largest |worst(proposal) - worst(centre)|; inf if a proposal or the centre failed."""
+        """Largest |worst(proposal) - worst(centre)| over the five fixed-weight quantities
+        (those of the map; every proposal has them, see :func:`refine`); inf if a proposal or
+        the centre failed."""
         if not self.proposals:
             return 0.0
-        return max(abs(e.worst - self.centre.worst) if math.isfinite(e.worst)
-                   and math.isfinite(self.centre.worst) else math.inf for e in self.proposals)
+        c = fixed_part(self.centre).worst
+        ws = [fixed_part(e).worst for e in self.proposals]
+        return max(abs(w - c) if math.isfinite(w) and math.isfinite(c) else math.inf for w in ws)
 
 
 @dataclass(frozen=True)
@@ -543,9 +547,32 @@ def _evaluate_known(readings: Sequence[Reading], known: dict, processes: int,
             if k is not None and (r, None) not in known:
                 known[(r, None)] = fixed_part(e)
     todo = list(dict.fromkeys(r for r in readings if (r, key) not in known))
-    new = evaluate(todo, processes=processes, alphas=alphas) if todo else []
+    made = [known[(r, None)] for r in todo if key is not None and (r, None) in known]
+    todo = [r for r in todo if key is None or (r, None) not in known]
+    # readings whose fixed-weight designs are made get their alpha search only
+    new = (evaluate(todo, processes=processes, alphas=alphas) if todo else []) + \
+        (add_alpha(made, alphas, processes) if made else [])
     known.update({(e.reading, key): e for e in new})
     return [known[(r, key)] for r in readings], new
+
+
+def add_alpha(evaluations: Sequence[Evaluation], alphas: Sequence[float],
+              processes: int = 2) -> list[Evaluation]:
+    """:func:`with_alpha` of each evaluation, one per worker (the alpha designs of a batch in
+    parallel; :func:`paperlib.readings.map_jobs`), in order.
+
+    Examples
+    --------
+    >>> add_alpha(evaluate([Reading(W_u_gain=0.01)]), (0.7, 1.0))[0].alpha.band  # doctest: +SKIP
+    (0.7, 0.7)
+    """
+    jobs = [(e, tuple(float(a) for a in alphas)) for e in evaluations]
+    return map_jobs(_with_alpha_job, jobs, processes)
+
+
+def _with_alpha_job(job: tuple[Evaluation, tuple[float, ...]]) -> Evaluation:
+    e, alphas = job
+    return with_alpha(e, alphas, processes=1)
 
 
 def fixed_part(e: Evaluation) -> Evaluation:
@@ -577,8 +604,12 @@ def refine(start: Evaluation, scales: Sequence[str] = SCALES, rounds: int = 1,
     processes : int
         Processes of each batch (a batch is the two proposals of one scale).
     alphas : sequence of float, optional
-        With an alpha grid, every candidate carries an alpha search and the nine quantities
-        enter the objective (``start`` must then carry one too).
+        With an alpha grid the nine quantities are the objective (``start`` must then carry
+        an alpha search): a candidate gets its alpha search unless its five fixed-weight
+        quantities alone already reach the best point's worst deviation (then it cannot
+        improve on it, as the worst over nine is at least the worst over five). Every
+        candidate has its five fixed-weight quantities (they rank the scales, see
+        :attr:`Step.change`).
     known : dict, optional
         Evaluations already made in this calibration (see :func:`calibrate`); a proposal
         found there is reused, not designed again. Updated with the new ones.
@@ -613,7 +644,15 @@ def refine(start: Evaluation, scales: Sequence[str] = SCALES, rounds: int = 1,
         improved = False
         for name in scales:
             cands = _proposals(best.reading, name, step_size[name])
-            evals, new = _evaluate_known(cands, known, processes, alphas)
+            evals, new = _evaluate_known(cands, known, processes, None)
+            if alphas is not None:
+                # the nine-quantity worst is at least the five-quantity one: a proposal whose
+                # five already reach the best's nine cannot win, and skips its alpha search
+                hopeful = [e.reading for e in evals if e.worst < best.worst]
+                full, new9 = _evaluate_known(hopeful, known, processes, alphas)
+                by = {e.reading: e for e in full}
+                evals = [by.get(e.reading, e) for e in evals]
+                new = [e for e in new if e.reading not in by] + new9
             history.extend(new)
             steps.append(Step(rnd, name, best, evals))
             top = min(evals, key=lambda e: e.worst, default=None)

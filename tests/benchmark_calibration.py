@@ -10,7 +10,13 @@ fixed-weight quantities only in the objective (``fit_alpha=False``, the committe
 every structure refined with the wide run's alpha grid in the objective; ``wide``: the
 settings of ``calibration_wide=True``.
 
-MEASURED
+Measured 2026-12-25 (2 cores, quiet, fresh design store): committed 40.2 s (31.1 s for
+``five``; 56.2 s before a candidate whose five quantities cannot win skipped its alpha search),
+the same fit in both: 'D_k free' W_u 0.01, sigma_n 1, W_s gain 0.09, m 0.25, worst 0.175 over
+all nine quantities, ranking W_s gain, sigma_n, W_u, m. Earlier (2026-12-18, the objective of
+five): ``refine_all`` 58.4 s picked 'D_k = 0 with an H2 channel' (worst 0.152 on the
+quantities it minimised, 0.189 on all nine); ``full`` 105.3 s gave the committed fit again
+(0.175) and that structure 0.429 (its best alpha is 1, not 0.7).
 
 Prints the machine's load average before and after (the machine is shared: the time is only
 meaningful together with it), the wall time, the number of evaluations and the fit.
@@ -45,6 +51,8 @@ wall = time.perf_counter() - t0
 print("load average after:", os.getloadavg())
 print(f"{mode} calibration: {wall:.1f} s wall, "
       f"{len(cal.evaluations)} reading evaluations + {len(cal.fit.alpha.alphas)} alpha designs")
+hist = [e for h in cal.history.values() for e in h]
+print(f"search candidates: {len(hist)}, with an alpha search: {sum(e.alpha is not None for e in hist)}")
 for name, e in sorted(cal.best.items(), key=lambda kv: kv[1].worst):
     print(f"  {name}: worst {e.worst:.3f} at {cb.describe_scales(e.reading)}; "
           f"ratios {e.ratios['gamma1']:.3f} / {e.ratios['gamma2']:.3f}")

@@ -186,7 +186,13 @@ def test_the_search_minimises_all_nine_quantities(monkeypatch, fit_alpha):
     w_u = cal.fit.reading.W_u_gain
     assert (w_u == 0.01) if fit_alpha else (w_u > 0.01)
     if fit_alpha:
-        assert all(e.alpha is not None for e in cal.history["D_k free"])
+        # a candidate skips its alpha search only where its five quantities already reach
+        # the best's nine (it cannot win): W_u = 0.015 is searched (its five are better)
+        hist = cal.history["D_k free"]
+        searched = [e for e in hist if e.alpha is not None]
+        skipped = [e for e in hist if e.alpha is None]
+        assert {e.reading.W_u_gain for e in searched} >= {0.01, 0.015} and skipped
+        assert all(e.worst >= cal.best["D_k free"].worst for e in skipped)
         assert cal.best["D_k free"].worst == pytest.approx(math.log(2), rel=1e-9)   # sigma_n fixed
     assert len(made) == len(set(made))
     assert cal.fit.reading == cal.best[cal.best_structure].reading
