@@ -31,10 +31,11 @@ No reading is evaluated twice in one calibration (the evaluations are kept by
 
 The alpha search of section 6 (eq. 40-41, ``P_2 = alpha P_inf``) gives the four ``scaled.*``
 quantities (:func:`alpha_search`, the sweep of :mod:`paperlib.sweeps` on a coarse grid of
-alpha). With ``fit_alpha=True`` (the default, notebook 07's runs) every refinement candidate
-carries an alpha search (committed run: :data:`ALPHA_FIT_GRID`, the paper's 0.7 and 1; wide
-run: :data:`WIDE_ALPHA_FIT_GRID`) and all nine quantities enter the search's objective; the
-coarse grid only picks the starting points, by the five fixed-weight quantities. The fit
+alpha). With ``fit_alpha=True`` (the default, notebook 07's runs) all nine quantities enter
+the search's objective: a candidate gets an alpha search (committed run: :data:`ALPHA_FIT_GRID`,
+the paper's 0.7 and 1; wide run: :data:`WIDE_ALPHA_FIT_GRID`) unless its five fixed-weight
+quantities alone already deviate as much as the best point's nine (it cannot win); the coarse
+grid only picks the starting points, by the five fixed-weight quantities. The fit
 then gets the finer alpha search of :data:`ALPHA_GRID`. ``fit_alpha=False`` minimises the five
 fixed-weight quantities only.
 
