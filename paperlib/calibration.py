@@ -64,7 +64,7 @@ from typing import Any
 from . import reference
 from .plant import Reading, generalized_plant
 from .readings import MIXED_WEIGHTS, QUANTITIES, label, map_jobs, search
-from .results import VERDICTS
+from .results import VERDICTS, flat_band_deviation
 from .sweeps import SHARED_PROBE, alpha_sweep, best_point, successful
 
 __all__ = ["SCALES", "BOUNDS", "FIT_OPTIONS", "ALPHA_FIT_GRID", "WIDE_ALPHA_FIT_GRID",
@@ -174,10 +174,7 @@ class AlphaResult:
     @property
     def alpha_deviation(self) -> float:
         """0 if the paper's alpha lies in the flat band, else its distance from it / 0.7."""
-        lo, hi = self.band
-        if lo <= PAPER_ALPHA <= hi:
-            return 0.0
-        return min(abs(lo - PAPER_ALPHA), abs(hi - PAPER_ALPHA)) / PAPER_ALPHA
+        return flat_band_deviation(self.band)
 
     def bound(self) -> dict[str, float]:
         """The four scaled.* quantities from the bounds (alpha: the best grid alpha)."""

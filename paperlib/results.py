@@ -507,6 +507,32 @@ TABLE_QUANTITIES: tuple[str, ...] = (
 )
 
 
+def flat_band_deviation(band: tuple[float, float]) -> float:
+    """Deviation of the paper's alpha = 0.7 from a flat band of the alpha search: 0 inside
+    ``band`` (ends included), else its distance from the band over 0.7 (unsigned).
+
+    The index is flat near its optimum (notebook 05: grid alphas within 0.5 % of the best),
+    so the best grid point alone means no more than the band it lies in.
+
+    Examples
+    --------
+    >>> flat_band_deviation((0.7, 0.9)), round(flat_band_deviation((0.8, 0.9)), 4)
+    (0.0, 0.1429)
+    """
+    lo, hi = (float(b) for b in band)
+    paper = get("scaled.alpha").value
+    if lo <= paper <= hi:
+        return 0.0
+    return min(abs(lo - paper), abs(hi - paper)) / paper
+
+
+def _alpha_band(data: dict[str, Any]) -> tuple[float, float] | None:
+    """The flat band notebook 05 recorded (``alpha_search.flat_band_low/high``), if any."""
+    f = data.get("findings", {})
+    ends = [f.get(f"alpha_search.flat_band_{e}", {}).get("value") for e in ("low", "high")]
+    return None if None in ends else (float(ends[0]), float(ends[1]))
+
+
 def markdown_table(data: dict[str, Any] | None = None) -> str:
     """Paper-vs-ours Markdown table of ``data`` (default: :func:`load`).
 
@@ -514,8 +540,10 @@ def markdown_table(data: dict[str, Any] | None = None) -> str:
     :data:`TABLE_QUANTITIES` then any other recorded quantity (sorted). Our numbers are shown
     with the digits stored for them (:func:`digits`); the paper's as printed. A quantity not
     in ``data`` reads "not computed"; a missing bound/achieved value "-". The relative
-    deviation is the stored :func:`deviation` (from the unrounded value). Ends with a
-    newline.
+    deviation is the stored :func:`deviation` (from the unrounded value); for
+    ``scaled.alpha`` it is :func:`flat_band_deviation` of the recorded flat band, with the
+    band, where notebook 05 recorded one (the calibrated column counts it the same way).
+    Ends with a newline.
 
     Examples
     --------
@@ -548,9 +576,13 @@ def markdown_table(data: dict[str, Any] | None = None) -> str:
             continue
         dev = row.get("deviation")
         dev = deviation(name, row["ours"]) if dev is None else dev
+        dev_cell = f"{dev:+.2f}"
+        band = _alpha_band(data) if name == "scaled.alpha" else None
+        if band is not None:
+            dev_cell = f"{flat_band_deviation(band):+.2f} (flat band {band[0]:g}-{band[1]:g})"
         lines.append(f"| {name} | {paper:.3g} | {f(row['ours'], name)} | "
                      f"{f(row.get('bound'), name)} | {f(row.get('achieved'), name)} | "
-                     f"{dev:+.2f} |{extra}")
+                     f"{dev_cell} |{extra}")
     out = "\n".join(lines) + "\n"
     if cal is not None:
         out += "\n" + calibrated_text(data)

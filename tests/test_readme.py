@@ -34,6 +34,22 @@ def test_markdown_table_shape():
     assert "| hinf_alone.gamma1 | 0.219 | not computed | - | - | - |" in lines
 
 
+@pytest.mark.parametrize("band, cell", [((0.7, 0.9), "+0.00 (flat band 0.7-0.9)"),
+                                        ((0.8, 0.9), "+0.14 (flat band 0.8-0.9)"),
+                                        (None, "+0.14")])
+def test_alpha_row_counts_the_flat_band(band, cell):
+    """The alpha row's deviation is the paper's 0.7 against notebook 05's flat band (0 inside
+    it), as the calibrated column and the claims table count it; without a band the stored
+    (ours - paper) / paper."""
+    findings = {} if band is None else {
+        f"alpha_search.flat_band_{e}": {"value": v} for e, v in zip(("low", "high"), band)}
+    data = {"quantities": {"scaled.alpha": {"paper": 0.7, "ours": 0.8, "deviation": 0.14}},
+            "findings": findings}
+    row = next(r for r in results.markdown_table(data).splitlines()
+               if r.startswith("| scaled.alpha |"))
+    assert row == f"| scaled.alpha | 0.7 | 0.8 | - | - | {cell} |"
+
+
 def test_update_readme_replaces_only_the_table(tmp_path):
     readme = tmp_path / "README.md"
     readme.write_text(f"intro\n{START}\nold\n{END}\noutro\n")
