@@ -44,7 +44,7 @@ perturbation whatever the controller, hence the cluster means: :func:`cluster_ch
 the mixed and scaled ones, which have no exact method. The H-inf bound is a property of the problem (before the confirmation
 step, seed 9 gave a bracket 1.2e-3 too high: a spurious Riccati failure); the optimum column
 is still the solver's own stopping point (the certificate's primal), 0.27 % above the exact
-optimum on the beam (1.5e-4 since the one-solve probe, 2026-12-25). The H-inf controller was bimodal on 8d864dc: the conditioning stage's
+optimum on the beam. The H-inf controller was bimodal on 8d864dc: the conditioning stage's
 first trace bound (twice the optimum's trace) is borderline, its margin t came out between
 -6e-4 and +2e-4, and where it was positive (4 of 10 seeds) the controller's fastest pole was
 6e4-1.2e5 rad/s instead of 800-1200 (achieved 2.0e-4, poles 150); the H-inf row above is

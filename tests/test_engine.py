@@ -212,21 +212,20 @@ def test_dual_contradicted_by_the_verified_loop_is_flagged():
     """Single-channel LMIs are exact, so a verified level below the certificate's dual
     contradicts it. COMPleib's AC12 (H-inf): dual 0.097 in gamma^2, the design's own loop
     0.064 (the library's reference controller reaches 6.5e-4): flagged. The beam's H-inf
-    design: its dual lies 1.5e-4 above the exact optimum (the Riccati controller's level),
-    its central controller's loop (relaxed from that optimum) above the dual: flagged by the
-    exact optimum. Its H2 design (the optimal controller reaches
-    the exact optimum, 3.5e-5 below the dual): flagged. SGC 1997's regular H-inf problem: its loop lies above its dual, the exact
-    optimum 1.3e-5 below it: flagged; the mixed problem is never checked."""
+    design (dual 4e-4 above its shifted loop's level; measured against the exact optimum in
+    notebook 03) and its H2 design (its optimal controller reaches the exact optimum, 3.5e-5
+    below the dual): flagged. SGC 1997's regular H-inf problem: not flagged (its loop lies
+    above its dual); the mixed problem is never checked."""
     from tests.benchlib import load_plants
     plant = load_plants()["AC12"]
     ac12 = hinfsyn_lmi(plant.statespace(), plant.ny, plant.nu).info.certificate
     assert ac12.contradicted_by is not None and ac12.contradicted_by < 0.8 * ac12.dual
-    sgc = hinfsyn_lmi(SGC_HINF, 1, 1).info.certificate   # its dual 1.3e-5 above the exact optimum
-    assert sgc.contradicted_by == sgc.exact.upper < sgc.dual * (1 - 1e-5)
+    assert hinfsyn_lmi(SGC_HINF, 1, 1).info.certificate.contradicted_by is None
     gp = generalized_plant(Reading())
     beam = hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon, decay_rate=gp.decay_rate)
     cert = beam.info.certificate
-    assert cert.contradicted_by == cert.exact.upper < cert.dual * (1 - 1e-4)
+    assert cert.contradicted_by is not None
+    assert cert.exact.lower <= cert.contradicted_by < cert.dual * (1 - 1e-4)
     assert "dual contradicted" in beam.summary()
     h2 = h2syn_lmi(gp.P_h2, gp.nmeas, gp.ncon, h2_strictly_proper=True, decay_rate=gp.decay_rate)
     c2 = h2.info.certificate    # the H2 optimal controller reaches the exact optimum, 3.5e-5 below the dual

@@ -110,8 +110,7 @@ RICCATI_RESIDUAL_RTOL = 1e-6
 RICCATI_STABLE_RTOL = 1e-7
 #: Relative step below a failed level at which the two-Riccati search confirms the failure
 #: (:func:`paperlib.synthesis.riccati._bracket`): far above round-off, far below the
-#: distance between the solver's level and the optimum (1.5e-4 on the beam; 0.27 % before the
-#: one-solve probe of 2026-12-25).
+#: distance between the solver's level and the optimum (0.27 % on the beam).
 RICCATI_CONFIRM_STEP = 1e-6
 #: A verified achieved gamma1^2 below the exact bracket's lower end by more than this
 #: (relative) contradicts the bracket, which is then dropped (the achieved norm is computed

@@ -90,8 +90,7 @@ class Certificate:
         from below for an exactly dual-feasible point; Clarabel's is feasible only to its
         tolerance, and measured it was *above* an achieved value: by 1.9e-5 (SGC 1997
         H-inf) and 0.3 % on the beam's H-inf problem, whose optimum is not attained (with
-        the default reading's decay-rate floor: 0.27 % above the exact optimum, ``exact``;
-        1.5e-4 since the scaling probe takes one solve at small levels, 2026-12-25),
+        the default reading's decay-rate floor: 0.27 % above the exact optimum, ``exact``),
         and on the beam's mixed problem at lyapunov_scale 0.7 the dual of a solve stopped at
         gap_tol 2e-8 (80 iterations) lay 0.9 % above the primal the default solve reached
         89 iterations later (``tests/benchmark_path_dependence.py``). On COMPleib's AC7
@@ -128,19 +127,17 @@ class Certificate:
         alone on a regular problem with D_K fixed to 0 or scalar; None otherwise. Where it exists it is the certificate: a rigorous lower bound,
         unlike ``dual``, and the conditioning stage's relaxation is measured from its upper
         end, so the returned bound is a property of the problem, not of where the solver
-        stopped (on the beam the solver's primal lies 1.5e-4 above it).
+        stopped (on the beam the solver's primal lies 0.27 % above it).
     contradicted_by : float or None
         For H-inf alone and H2 alone (where the LMIs are exact: every stabilising controller
-        reaching a level gives them a feasible point there), the lowest level known to be
-        reached: the returned controller's verified objective (``gamma^2`` of the loop the
-        LMIs bound: with a decay-rate floor, the loop shifted by it) or the upper end of
-        ``exact`` (the Riccati controller's level), when it lies below ``dual`` by more than
+        reaching a level gives them a feasible point there), the returned controller's
+        verified objective (``gamma^2`` of the loop the LMIs bound: with a decay-rate floor,
+        the loop shifted by it) when it lies below ``dual`` by more than
         :data:`~paperlib.synthesis.options.EXACT_CHECK_RTOL`; None otherwise (and for mixed
         problems, whose common-Lyapunov LMIs a controller can beat). Where it is set, ``dual``
-        is contradicted and ``gap`` says nothing about the distance to the optimum: on the
-        beam's H-inf problem the dual lies 1.5e-4 above the exact optimum (while the returned
-        controller, relaxed from that optimum, lies above the dual; with the two-solve probe
-        used until 2026-12-25 the dual lay 0.27 % above the optimum); on COMPleib's
+        is contradicted by the engine's own design and ``gap`` says nothing about the
+        distance to the optimum: on the beam's H-inf problem the dual lies 4e-4 above the
+        verified level of the shifted loop (0.24 % above the exact optimum); on COMPleib's
         AC12 (H-inf) the dual is 0.097 while the design reaches 0.064 and the library's
         verified reference controller 6.5e-4 (``tests/benchmark_library.py``).
     """
@@ -278,7 +275,7 @@ class Design:
         cert = None if self.info is None else self.info.certificate
         gap = "" if cert is None else f", gap {cert.gap:.1g}"
         if cert is not None and cert.contradicted_by is not None:
-            gap += " (dual contradicted by a reached level)"
+            gap += " (dual contradicted by the verified loop)"
         return "; ".join(parts) + (f" ({self.status}{gap}, {self.iterations} it, "
                                    f"{self.wall_time:.2f} s)")
 

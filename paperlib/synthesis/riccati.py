@@ -16,8 +16,7 @@ Apkarian 1994), so a bracketing search on (i)-(iv) gives the LMI optimum indepen
 interior-point solver stops. That matters where the infimum is not attained: on the beam the
 Lyapunov variables grow without bound towards it (modes that w cannot reach make the filter
 solution Y singular, and the LMI's X is its inverse), and Clarabel stopped 0.27 % above it in
-gamma^2 while its own dual claimed a gap of 4e-7 (1.5e-4 above it, dual and primal alike, since
-the scaling probe takes one solve at small levels, 2026-12-25).
+gamma^2 while its own dual claimed a gap of 4e-7.
 
 The data are normalised first: time scaled (s = w0 s'), w and z scaled to unit size, then
 orthogonal transformations of z and w (which leave every H-inf norm unchanged) and invertible

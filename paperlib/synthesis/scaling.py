@@ -26,15 +26,10 @@ def _level_rescaled(pl: _Plant, sol: dict[str, np.ndarray]) -> _Plant | None:
     plants: every candidate then failed verification); scaling all of z by one factor keeps
     the ratio of the two objectives and the optimal controller.
     """
-    level = _level(sol)
+    level = max(float(sol.get("mu", 0.0)), float(sol.get("nu", 0.0)))
     if level <= 0 or LEVEL_RANGE[0] <= level <= LEVEL_RANGE[1]:
         return None
     return dataclasses.replace(pl, zs=float(pl.zs / np.sqrt(level)))
-
-
-def _level(sol: dict[str, np.ndarray]) -> float:
-    """The larger of a solution's scaled levels mu, nu (0 if it has neither)."""
-    return max(float(sol.get("mu", 0.0)), float(sol.get("nu", 0.0)))
 
 
 def _lyapunov_transform(sol: dict[str, np.ndarray]) -> np.ndarray | None:
@@ -135,15 +130,6 @@ def _scaled_by_probe(owner, pl: _Plant, spec: _Spec, base: dict, opts: Synthesis
             if new is None:
                 break
             zs = new.zs
-            if _level(sol) < LEVEL_RANGE[0]:
-                # a z factor c scales the optimal levels by c^2 and leaves the optimal X, Y
-                # as they are (the LMIs are congruent), so the level step's T stands and no
-                # second solve is needed. Measured on the beam (levels 3e-4 to 5e-4 before
-                # the factor): 24-32 % fewer interior-point iterations per design, optima
-                # within 3e-5 of the two-solve probe's, either side (its own path spread).
-                # Above the range the second solve stays: there X, Y reach 1e6 and the
-                # first solve's relative tolerance leaves them inaccurate.
-                break
     except SynthesisError:
         if T is None:
             zs = pl.zs
