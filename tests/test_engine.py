@@ -214,13 +214,15 @@ def test_dual_contradicted_by_the_verified_loop_is_flagged():
     0.064 (the library's reference controller reaches 6.5e-4): flagged. The beam's H-inf
     design (dual 4e-4 above its shifted loop's level; measured against the exact optimum in
     notebook 03) and its H2 design (its optimal controller reaches the exact optimum, 3.5e-5
-    below the dual): flagged. SGC 1997's regular H-inf problem: not flagged (its loop lies
-    above its dual); the mixed problem is never checked."""
+    below the dual): flagged. SGC 1997's regular H-inf problem: its loop lies above its dual, the exact
+    optimum (the Riccati controller's level) 1.3e-5 below it: flagged; the mixed problem is
+    never checked."""
     from tests.benchlib import load_plants
     plant = load_plants()["AC12"]
     ac12 = hinfsyn_lmi(plant.statespace(), plant.ny, plant.nu).info.certificate
     assert ac12.contradicted_by is not None and ac12.contradicted_by < 0.8 * ac12.dual
-    assert hinfsyn_lmi(SGC_HINF, 1, 1).info.certificate.contradicted_by is None
+    sgc = hinfsyn_lmi(SGC_HINF, 1, 1).info.certificate   # its dual 1.3e-5 above the exact optimum
+    assert sgc.contradicted_by == sgc.exact.upper < sgc.dual * (1 - 1e-5)
     gp = generalized_plant(Reading())
     beam = hinfsyn_lmi(gp.P_hinf, gp.nmeas, gp.ncon, decay_rate=gp.decay_rate)
     cert = beam.info.certificate

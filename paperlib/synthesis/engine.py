@@ -507,8 +507,9 @@ def _checked_certificate(design: Design, spec: _Spec, opts: SynthesisOptions,
       beyond round-off (:data:`~paperlib.synthesis.options.EXACT_CHECK_RTOL`), means the
       Riccati tests misjudged the problem: it is dropped (noted in ``attempts``) rather than
       passed on as a false certificate.
-    - A dual value above the loop's level (by more than the same tolerance) is contradicted:
-      ``certificate.contradicted_by`` is set to that level (see
+    - A dual value above the loop's level or the exact optimum's upper end (a level the
+      Riccati controller reaches), by more than the same tolerance, is contradicted:
+      ``certificate.contradicted_by`` is set to the lower of the two (see
       :class:`~paperlib.synthesis.records.Certificate`).
     """
     if spec.mixed:
@@ -521,8 +522,9 @@ def _checked_certificate(design: Design, spec: _Spec, opts: SynthesisOptions,
                         f"{np.sqrt(level):.9g}, below its lower end "
                         f"{np.sqrt(cert.exact.lower):.9g}")
         cert = dataclasses.replace(cert, exact=None)
-    if level < cert.dual * (1 - EXACT_CHECK_RTOL):
-        cert = dataclasses.replace(cert, contradicted_by=level)
+    reached = level if cert.exact is None else min(level, cert.exact.upper)
+    if reached < cert.dual * (1 - EXACT_CHECK_RTOL):
+        cert = dataclasses.replace(cert, contradicted_by=reached)
     return dataclasses.replace(design, info=dataclasses.replace(design.info, certificate=cert))
 
 

@@ -130,13 +130,14 @@ class Certificate:
         stopped (on the beam the solver's primal lies 0.27 % above it).
     contradicted_by : float or None
         For H-inf alone and H2 alone (where the LMIs are exact: every stabilising controller
-        reaching a level gives them a feasible point there), the returned controller's
-        verified objective (``gamma^2`` of the loop the LMIs bound: with a decay-rate floor,
-        the loop shifted by it) when it lies below ``dual`` by more than
+        reaching a level gives them a feasible point there), the lowest level known to be
+        reached: the returned controller's verified objective (``gamma^2`` of the loop the
+        LMIs bound: with a decay-rate floor, the loop shifted by it) or the upper end of
+        ``exact`` (the Riccati controller's level), when it lies below ``dual`` by more than
         :data:`~paperlib.synthesis.options.EXACT_CHECK_RTOL`; None otherwise (and for mixed
         problems, whose common-Lyapunov LMIs a controller can beat). Where it is set, ``dual``
-        is contradicted by the engine's own design and ``gap`` says nothing about the
-        distance to the optimum: on the beam's H-inf problem the dual lies 4e-4 above the
+        is contradicted and ``gap`` says nothing about the distance to the optimum (SGC
+        1997's H-inf problem: its loop lies above the dual, the exact optimum 1.3e-5 below): on the beam's H-inf problem the dual lies 4e-4 above the
         verified level of the shifted loop (0.24 % above the exact optimum); on COMPleib's
         AC12 (H-inf) the dual is 0.097 while the design reaches 0.064 and the library's
         verified reference controller 6.5e-4 (``tests/benchmark_library.py``).
@@ -275,7 +276,7 @@ class Design:
         cert = None if self.info is None else self.info.certificate
         gap = "" if cert is None else f", gap {cert.gap:.1g}"
         if cert is not None and cert.contradicted_by is not None:
-            gap += " (dual contradicted by the verified loop)"
+            gap += " (dual contradicted by a reached level)"
         return "; ".join(parts) + (f" ({self.status}{gap}, {self.iterations} it, "
                                    f"{self.wall_time:.2f} s)")
 
