@@ -68,11 +68,10 @@ from .results import VERDICTS, flat_band_deviation
 from .sweeps import SHARED_PROBE, alpha_sweep, best_point, successful
 
 __all__ = ["SCALES", "BOUNDS", "FIT_OPTIONS", "ALPHA_FIT_GRID", "WIDE_ALPHA_FIT_GRID",
-           "ALPHA_GRID", "STRUCTURES", "fixed_part",
+           "ALPHA_GRID", "STRUCTURES",
            "WIDE_STRUCTURES", "COARSE_GRID", "WIDE_COARSE_GRID", "PRINTED_SCALES",
            "AlphaResult", "Evaluation", "Step", "Refinement", "DeviationMap", "Calibration",
-           "add_alpha",
-           "alpha_search", "with_alpha", "evaluate", "rank_scales", "refine", "map_values", "deviation_map", "calibrate",
+           "add_alpha", "fixed_part", "alpha_search", "with_alpha", "evaluate", "rank_scales", "refine", "map_values", "deviation_map", "calibrate",
            "with_scales", "design_setup", "describe_scales", "paper_values", "number_verdict",
            "paper_reduction_range", "reduction_verdict"]
 
@@ -486,24 +485,13 @@ def evaluate(readings: Sequence[Reading], processes: int = 2,
 
     The designs of all readings run on ``processes`` processes
     (:func:`paperlib.readings.search` with :data:`FIT_OPTIONS`, which applies each reading's
-    D_k and channel convention). With ``alphas``, each reading's designs and its alpha search
-    (:func:`with_alpha`) run in one worker, the readings in parallel
-    (:func:`paperlib.readings.map_jobs`).
+    D_k and channel convention); with ``alphas``, then their alpha searches
+    (:func:`add_alpha`: the readings in parallel, each search in one worker).
     """
-    if alphas is not None:
-        # one reading per worker, its fixed-weight designs then its alpha search: the alpha
-        # designs of a batch run in parallel too (an alpha search per reading on the pool left
-        # the batch's alpha < 1 designs one after another)
-        jobs = [(r, tuple(float(a) for a in alphas)) for r in readings]
-        return map_jobs(_evaluate_with_alpha, jobs, processes)
     rows = search(list(readings), processes=processes, options=FIT_OPTIONS)
-    return [Evaluation(r, dict(row["bound"]), dict(row["achieved"]), dict(row["errors"]))
-            for r, row in zip(readings, rows)]
-
-
-def _evaluate_with_alpha(job: tuple[Reading, tuple[float, ...]]) -> Evaluation:
-    reading, alphas = job
-    return with_alpha(evaluate([reading], processes=1)[0], alphas, processes=1)
+    out = [Evaluation(r, dict(row["bound"]), dict(row["achieved"]), dict(row["errors"]))
+           for r, row in zip(readings, rows)]
+    return out if alphas is None else add_alpha(out, alphas, processes)
 
 
 def rank_scales(influence: Mapping[str, float]) -> list[str]:
@@ -557,7 +545,8 @@ def _evaluate_known(readings: Sequence[Reading], known: dict, processes: int,
 def add_alpha(evaluations: Sequence[Evaluation], alphas: Sequence[float],
               processes: int = 2) -> list[Evaluation]:
     """:func:`with_alpha` of each evaluation, one per worker (the alpha designs of a batch in
-    parallel; :func:`paperlib.readings.map_jobs`), in order.
+    parallel; :func:`paperlib.readings.map_jobs`), in order. An alpha search per evaluation on
+    the pool instead left a batch's alpha < 1 designs one after another.
 
     Examples
     --------
@@ -582,8 +571,9 @@ def fixed_part(e: Evaluation) -> Evaluation:
     >>> sorted(fixed_part(e).bound)
     ['mixed.index']
     """
-    keep = lambda d: {k: v for k, v in d.items() if k not in SCALED}  # noqa: E731
-    return Evaluation(e.reading, keep(e.bound), keep(e.achieved), dict(e.errors), None)
+    bound, achieved = ({k: v for k, v in d.items() if k not in SCALED}
+                       for d in (e.bound, e.achieved))
+    return Evaluation(e.reading, bound, achieved, dict(e.errors), None)
 
 
 def refine(start: Evaluation, scales: Sequence[str] = SCALES, rounds: int = 1,

@@ -27,6 +27,7 @@ from typing import Any
 from . import reference
 from . import synthesis as syn
 from .plant import Reading, generalized_plant
+from .validate import MAX_PROCESSES, check_int
 
 __all__ = ["DESIGNS", "QUANTITIES", "MIXED_WEIGHTS", "DEFAULT_GRID", "WIDE_GRID",
            "ONE_AT_A_TIME", "ONE_AT_A_TIME_WIDE", "score", "evaluate_reading", "reading_grid", "one_at_a_time",
@@ -258,15 +259,14 @@ def map_jobs(function: Callable[[Any], Any], jobs: Sequence[Any], processes: int
     Raises
     ------
     ValueError
-        If ``processes`` is not an integer >= 1.
+        If ``processes`` is not an integer in [1, :data:`paperlib.validate.MAX_PROCESSES`].
 
     Examples
     --------
     >>> map_jobs(abs, [-1, 2], processes=1)
     [1, 2]
     """
-    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
-        raise ValueError(f"processes = {processes!r}: expected an integer >= 1")
+    check_int("processes", processes, 1, MAX_PROCESSES)
     if processes == 1 or len(jobs) <= 1:
         return [function(j) for j in jobs]
     ctx = multiprocessing.get_context("fork")

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["check_positive", "check_int", "check_real", "check_columns", "check_parameters",
+__all__ = ["MAX_PROCESSES", "check_positive", "check_int", "check_real", "check_columns", "check_parameters",
            "NOTEBOOK_PARAMETERS"]
 
 
@@ -50,6 +50,10 @@ def check_positive(name: str, value: Any, allow_zero: bool = False,
         low = ">= 0" if allow_zero else "> 0"
         rng = f"finite {low}" + ("" if upper is None else f" and <= {upper}")
         raise ValueError(f"{name} = {value!r} is out of range: allowed {rng}")
+
+
+#: Most worker processes a notebook parameter or a reading search may ask for.
+MAX_PROCESSES = 64
 
 
 def check_int(name: str, value: Any, low: int, high: int) -> None:
@@ -154,7 +158,7 @@ def _weights(name: str, value: Any) -> None:
                          "alpha1, alpha2 >= 0 and alpha1 + alpha2 = 1 (eq. 34)")
 
 
-_PROCESSES = _int(1, 64)
+_PROCESSES = _int(1, MAX_PROCESSES)
 _PAYLOAD = _real(0.0, 5.0)          # kg (Table 1: 0 .. 0.5; wider for studies)
 _ZETA = _real(0.0, 0.5)
 _OMEGA = _real(1e-6, 1e8)           # rad/s
