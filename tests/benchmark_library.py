@@ -44,6 +44,9 @@ designs now carry the exact H2 optimum (:mod:`paperlib.synthesis.h2exact`; the s
 optimum at most 0.017 % above it) and 12 of the 90 H-inf designs the two-Riccati bracket; 15
 certificates are contradicted by their own design's verified level (6 at settled
 references). Sum of design times 152 s (175 s with the re-solves alone, 133 s before them).
+2026-12-25 (a79e520, a slower machine: 123 s wall, sum 242 s): the same 152 / 156 and no
+serious failure at a settled reference; 23 certificates contradicted (14 at settled
+references) now that the exact optimum's upper end counts as a reached level too.
 """
 from __future__ import annotations
 
@@ -252,10 +255,11 @@ def _report_resolves(results: list[dict], p) -> None:
 
 
 def _report_contradicted(results: list[dict], p) -> None:
-    """The designs whose certificate's dual their own verified level contradicts
-    (``Certificate.contradicted_by``), by reference class."""
+    """The designs whose certificate's dual a reached level contradicts: their own verified
+    level or the exact optimum's upper end (``Certificate.contradicted_by``), by reference
+    class."""
     bad = [r for r in results if r.get("contradicted")]
-    p(f"certificates whose dual value the design's own verified level contradicts: "
+    p(f"certificates whose dual value a reached level (own loop or exact optimum) contradicts: "
       f"{len(bad)} ({sum(r['settled'] for r in bad)} at settled references)")
 
 
