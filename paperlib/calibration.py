@@ -68,11 +68,11 @@ from .results import VERDICTS, flat_band_deviation
 from .sweeps import SHARED_PROBE, alpha_sweep, best_point, successful
 
 __all__ = ["SCALES", "BOUNDS", "FIT_OPTIONS", "ALPHA_FIT_GRID", "WIDE_ALPHA_FIT_GRID",
-           "ALPHA_GRID", "STRUCTURES",
-           "WIDE_STRUCTURES", "COARSE_GRID", "WIDE_COARSE_GRID", "PRINTED_SCALES",
-           "AlphaResult", "Evaluation", "Step", "Refinement", "DeviationMap", "Calibration",
-           "add_alpha", "fixed_part", "alpha_search", "with_alpha", "evaluate", "rank_scales", "refine", "map_values", "deviation_map", "calibrate",
-           "with_scales", "design_setup", "describe_scales", "paper_values", "number_verdict",
+           "ALPHA_GRID", "STRUCTURES", "WIDE_STRUCTURES", "COARSE_GRID", "WIDE_COARSE_GRID",
+           "PRINTED_SCALES", "AlphaResult", "Evaluation", "Step", "Refinement", "DeviationMap",
+           "Calibration", "add_alpha", "fixed_part", "alpha_search", "with_alpha", "evaluate",
+           "rank_scales", "refine", "map_values", "deviation_map", "calibrate", "with_scales",
+           "design_setup", "describe_scales", "paper_values", "number_verdict",
            "paper_reduction_range", "reduction_verdict"]
 
 #: The scales fitted, in the order the coordinate search tries them.

@@ -24,7 +24,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["MAX_PROCESSES", "check_positive", "check_int", "check_real", "check_columns", "check_parameters",
+__all__ = ["MAX_PROCESSES", "check_positive", "check_int", "check_real", "check_columns",
+           "check_parameters",
            "NOTEBOOK_PARAMETERS"]
 
 

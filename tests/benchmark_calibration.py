@@ -52,7 +52,8 @@ print("load average after:", os.getloadavg())
 print(f"{mode} calibration: {wall:.1f} s wall, "
       f"{len(cal.evaluations)} reading evaluations + {len(cal.fit.alpha.alphas)} alpha designs")
 hist = [e for h in cal.history.values() for e in h]
-print(f"search candidates: {len(hist)}, with an alpha search: {sum(e.alpha is not None for e in hist)}")
+n_alpha = sum(e.alpha is not None for e in hist)
+print(f"search candidates: {len(hist)}, with an alpha search: {n_alpha}")
 for name, e in sorted(cal.best.items(), key=lambda kv: kv[1].worst):
     print(f"  {name}: worst {e.worst:.3f} at {cb.describe_scales(e.reading)}; "
           f"ratios {e.ratios['gamma1']:.3f} / {e.ratios['gamma2']:.3f}")

@@ -214,9 +214,9 @@ def test_dual_contradicted_by_the_verified_loop_is_flagged():
     0.064 (the library's reference controller reaches 6.5e-4): flagged. The beam's H-inf
     design (dual 4e-4 above its shifted loop's level; measured against the exact optimum in
     notebook 03) and its H2 design (its optimal controller reaches the exact optimum, 3.5e-5
-    below the dual): flagged. SGC 1997's regular H-inf problem: its loop lies above its dual, the exact
-    optimum (the Riccati controller's level) 1.3e-5 below it: flagged; the mixed problem is
-    never checked."""
+    below the dual): flagged. SGC 1997's regular H-inf problem: its loop lies above its
+    dual, the exact optimum (the Riccati controller's level) 1.3e-5 below it: flagged; the
+    mixed problem is never checked."""
     from tests.benchlib import load_plants
     plant = load_plants()["AC12"]
     ac12 = hinfsyn_lmi(plant.statespace(), plant.ny, plant.nu).info.certificate

@@ -137,7 +137,8 @@ class Certificate:
         :data:`~paperlib.synthesis.options.EXACT_CHECK_RTOL`; None otherwise (and for mixed
         problems, whose common-Lyapunov LMIs a controller can beat). Where it is set, ``dual``
         is contradicted and ``gap`` says nothing about the distance to the optimum (SGC
-        1997's H-inf problem: its loop lies above the dual, the exact optimum 1.3e-5 below): on the beam's H-inf problem the dual lies 4e-4 above the
+        1997's H-inf problem: its loop lies above the dual, the exact optimum 1.3e-5 below):
+        on the beam's H-inf problem the dual lies 4e-4 above the
         verified level of the shifted loop (0.24 % above the exact optimum); on COMPleib's
         AC12 (H-inf) the dual is 0.097 while the design reaches 0.064 and the library's
         verified reference controller 6.5e-4 (``tests/benchmark_library.py``).
